@@ -1,0 +1,60 @@
+# runout -- top-level (non-recursive) Makefile.am
+ACLOCAL_AMFLAGS = -I m4
+
+AM_CPPFLAGS = -I$(top_srcdir)/src/common -I$(top_srcdir)/src $(SUITESPARSE_CPPFLAGS) \
+	$(GSL_CFLAGS) $(NETCDF_CFLAGS) $(INIH_CFLAGS) $(GDAL_CFLAGS)
+AM_CFLAGS = $(RO_WARN) $(OPENMP_CFLAGS)
+RO_LIBS = $(GSL_LIBS) $(NETCDF_LIBS) $(INIH_LIBS) $(GDAL_LIBS) $(SUNDIALS_LIBS) -lm
+
+# ---- the library both solvers and the CLI are built from ----
+noinst_LTLIBRARIES = src/librunout.la
+src_librunout_la_SOURCES = \
+	src/common/status.c src/common/status.h \
+	src/common/log.c src/common/log.h \
+	src/common/params.h src/common/grid.h \
+	src/common/caseio.c src/common/caseio.h \
+	src/common/terrain.c src/common/terrain.h \
+	src/common/release.c src/common/release.h \
+	src/common/output.c src/common/output.h \
+	src/common/rheology.c src/common/rheology.h \
+	src/common/version.c src/common/version.h \
+	src/fv/fv.c src/fv/fv.h \
+	src/run.c src/run.h
+src_librunout_la_LIBADD = $(RO_LIBS)
+
+bin_PROGRAMS = runout
+runout_SOURCES = src/runout.c
+runout_LDADD = src/librunout.la $(RO_LIBS)
+
+# ---- tests (cmocka, one program per module) ----
+TEST_CPPFLAGS = $(AM_CPPFLAGS) $(CMOCKA_CFLAGS) -I$(top_srcdir)/tests \
+	-DRO_TEST_DATA='"$(abs_top_srcdir)/tests/data"'
+TEST_LIBS = src/librunout.la $(CMOCKA_LIBS) $(RO_LIBS)
+
+check_PROGRAMS = tests/test_caseio tests/test_terrain tests/test_release tests/test_output \
+	tests/test_rheology tests/test_fv
+tests_test_caseio_SOURCES = tests/test_caseio.c tests/testutil.h
+tests_test_caseio_CPPFLAGS = $(TEST_CPPFLAGS)
+tests_test_caseio_LDADD = $(TEST_LIBS)
+tests_test_terrain_SOURCES = tests/test_terrain.c tests/testutil.h
+tests_test_terrain_CPPFLAGS = $(TEST_CPPFLAGS)
+tests_test_terrain_LDADD = $(TEST_LIBS)
+tests_test_release_SOURCES = tests/test_release.c tests/testutil.h
+tests_test_release_CPPFLAGS = $(TEST_CPPFLAGS)
+tests_test_release_LDADD = $(TEST_LIBS)
+tests_test_output_SOURCES = tests/test_output.c tests/testutil.h
+tests_test_output_CPPFLAGS = $(TEST_CPPFLAGS)
+tests_test_output_LDADD = $(TEST_LIBS)
+tests_test_rheology_SOURCES = tests/test_rheology.c tests/testutil.h
+tests_test_rheology_CPPFLAGS = $(TEST_CPPFLAGS)
+tests_test_rheology_LDADD = $(TEST_LIBS)
+tests_test_fv_SOURCES = tests/test_fv.c tests/testutil.h
+tests_test_fv_CPPFLAGS = $(TEST_CPPFLAGS)
+tests_test_fv_LDADD = $(TEST_LIBS)
+
+TESTS = $(check_PROGRAMS) tests/test_cli.sh
+AM_TESTS_ENVIRONMENT = RUNOUT='$(abs_top_builddir)/runout$(EXEEXT)'; export RUNOUT; \
+	RO_TEST_DATA='$(abs_top_srcdir)/tests/data'; export RO_TEST_DATA; OMP_NUM_THREADS=2; export OMP_NUM_THREADS;
+
+EXTRA_DIST = tests/test_cli.sh tests/data docs scripts/install-deps .ci/run README.md
+CLEANFILES = tests/*.nc tests/*.csv

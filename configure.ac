@@ -1,0 +1,92 @@
+# runout -- configure script template
+AC_PREREQ([2.69])
+AC_INIT([runout], [0.1.0], [], [runout])
+AC_CONFIG_SRCDIR([src/runout.c])
+AC_CONFIG_AUX_DIR([build-aux])
+AC_CONFIG_MACRO_DIR([m4])
+AC_CONFIG_HEADERS([config.h])
+AM_INIT_AUTOMAKE([-Wall -Werror foreign subdir-objects parallel-tests])
+AM_SILENT_RULES([yes])
+AC_PROG_CC
+AM_PROG_AR
+LT_INIT([disable-shared])
+AC_LANG([C])
+
+# Version as git describes it at autoreconf time (frozen into release tarballs).
+m4_define([RO_GIT], m4_esyscmd_s([git describe --always --dirty 2>/dev/null || echo unknown]))
+AC_DEFINE_UNQUOTED([RUNOUT_GIT_DESCRIBE], ["RO_GIT"], [git describe of the source tree])
+AC_DEFINE_UNQUOTED([RUNOUT_CONFIGURE_ARGS], ["$ac_configure_args"], [configure arguments])
+
+# Warnings
+RO_WARN=""
+for flag in -Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Wno-unused-parameter -Wvla; do
+  AX_CHECK_COMPILE_FLAG([$flag], [RO_WARN="$RO_WARN $flag"], [], [-Werror])
+done
+AC_SUBST([RO_WARN])
+
+AC_CHECK_LIB([m], [cos], [], [AC_MSG_ERROR([libm not found])])
+
+# OpenMP (on by default)
+AC_OPENMP
+AC_SUBST([OPENMP_CFLAGS])
+
+# Required libraries: a missing one names the Debian package.
+PKG_PROG_PKG_CONFIG
+PKG_CHECK_MODULES([GSL], [gsl >= 2.5], [],
+  [AC_MSG_ERROR([GSL not found: apt-get install libgsl-dev])])
+PKG_CHECK_MODULES([NETCDF], [netcdf >= 4.6], [],
+  [AC_MSG_ERROR([netCDF-C not found: apt-get install libnetcdf-dev])])
+PKG_CHECK_MODULES([INIH], [inih], [],
+  [AC_MSG_ERROR([inih not found: apt-get install libinih-dev])])
+PKG_CHECK_MODULES([CMOCKA], [cmocka >= 1.1], [],
+  [AC_MSG_ERROR([cmocka not found: apt-get install libcmocka-dev])])
+
+# SUNDIALS (CVODE + sparse matrix + KLU linear solver) and SuiteSparse KLU: no pkg-config on Debian.
+SUITESPARSE_CPPFLAGS="-I/usr/include/suitesparse"
+save_CPPFLAGS="$CPPFLAGS"; CPPFLAGS="$CPPFLAGS $SUITESPARSE_CPPFLAGS"
+AC_CHECK_HEADERS([klu.h], [], [AC_MSG_ERROR([KLU header not found: apt-get install libsuitesparse-dev])])
+AC_CHECK_HEADERS([cvode/cvode.h sunlinsol/sunlinsol_klu.h sunmatrix/sunmatrix_sparse.h nvector/nvector_serial.h],
+  [], [AC_MSG_ERROR([SUNDIALS headers not found: apt-get install libsundials-dev])])
+CPPFLAGS="$save_CPPFLAGS"
+SUNDIALS_LIBS=""
+AC_CHECK_LIB([klu], [klu_analyze], [SUNDIALS_LIBS="-lklu"],
+  [AC_MSG_ERROR([KLU library not found: apt-get install libsuitesparse-dev])])
+AC_CHECK_LIB([sundials_nvecserial], [N_VNew_Serial], [SUNDIALS_LIBS="-lsundials_nvecserial $SUNDIALS_LIBS"],
+  [AC_MSG_ERROR([SUNDIALS nvecserial not found: apt-get install libsundials-dev])])
+AC_CHECK_LIB([sundials_sunmatrixsparse], [SUNSparseMatrix], [SUNDIALS_LIBS="-lsundials_sunmatrixsparse $SUNDIALS_LIBS"],
+  [AC_MSG_ERROR([SUNDIALS sparse matrix not found: apt-get install libsundials-dev])], [-lsundials_nvecserial])
+AC_CHECK_LIB([sundials_sunlinsolklu], [SUNLinSol_KLU], [SUNDIALS_LIBS="-lsundials_sunlinsolklu $SUNDIALS_LIBS"],
+  [AC_MSG_ERROR([SUNDIALS KLU linear solver not found: apt-get install libsundials-dev])],
+  [-lsundials_sunmatrixsparse -lsundials_nvecserial -lklu])
+AC_CHECK_LIB([sundials_cvode], [CVodeCreate], [SUNDIALS_LIBS="-lsundials_cvode $SUNDIALS_LIBS"],
+  [AC_MSG_ERROR([SUNDIALS CVODE not found: apt-get install libsundials-dev])], [-lsundials_nvecserial])
+AC_SUBST([SUITESPARSE_CPPFLAGS])
+AC_SUBST([SUNDIALS_LIBS])
+
+# GDAL (optional, GeoTIFF DEMs)
+AC_ARG_WITH([gdal], [AS_HELP_STRING([--with-gdal], [read GeoTIFF DEMs through GDAL (default: no)])],
+  [], [with_gdal=no])
+AS_IF([test "x$with_gdal" != xno],
+  [PKG_CHECK_MODULES([GDAL], [gdal], [AC_DEFINE([HAVE_GDAL], [1], [GDAL available])],
+     [AC_MSG_ERROR([GDAL not found: apt-get install libgdal-dev])])])
+AM_CONDITIONAL([HAVE_GDAL], [test "x$with_gdal" != xno])
+
+# Python 3 with numpy, matplotlib, netCDF4 for runout-plot and the benchmarks (Debian's interpreter).
+AC_PATH_PROG([PYTHON3], [python3], [/usr/bin/python3], [/usr/bin$PATH_SEPARATOR$PATH])
+AC_SUBST([PYTHON3])
+
+AC_CONFIG_FILES([Makefile])
+AC_OUTPUT
+
+AS_IF([test "x$OPENMP_CFLAGS" = x], [ro_omp=no], [ro_omp="yes ($OPENMP_CFLAGS)"])
+AC_MSG_NOTICE([
+  runout $PACKAGE_VERSION (RO_GIT)
+  compiler:   $CC $CFLAGS
+  OpenMP:     $ro_omp
+  GSL:        $GSL_LIBS
+  netCDF:     $NETCDF_LIBS
+  inih:       $INIH_LIBS
+  SUNDIALS:   $SUNDIALS_LIBS
+  GDAL:       $with_gdal
+  python3:    $PYTHON3
+])

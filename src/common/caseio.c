@@ -1,0 +1,2 @@
+/* caseio.c -- placeholder until the module lands. */
+#include "caseio.h"

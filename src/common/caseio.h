@@ -1,0 +1,40 @@
+/* caseio.h -- case files (INI, parsed with inih) into typed, validated parameters.
+ *
+ * Errors are reported through ro_error() with one message that names the file, the line, the key,
+ * the value and the allowed range, e.g.
+ *   case.ini:12: [rheology] tan_phi = -1: out of range, allowed 0 <= tan_phi <= 20
+ *   case.ini:7: [solver] unknown key 'cfll' (did you mean 'cfl'?)
+ * and return RO_EINPUT. Validation is complete before anything is written. */
+#ifndef RUNOUT_CASEIO_H
+#define RUNOUT_CASEIO_H
+
+#include <stdio.h>
+
+#include "params.h"
+#include "status.h"
+
+/* Fill every field with its documented default. */
+void caseio_defaults(ro_case *c);
+
+/* Parse a case file; on success c->text holds the case text and c->path/dir are set. */
+ro_status caseio_load_file(ro_case *c, const char *path);
+
+/* Parse a case given as text; `name` is used in messages (e.g. "<default>"). */
+ro_status caseio_load_string(ro_case *c, const char *text, const char *name);
+
+/* Cross-field validation (called by the loaders; exposed for tests). */
+ro_status caseio_validate(const ro_case *c);
+
+/* Print every resolved parameter with its unit and "(default)" where it was not set in the case. */
+void caseio_print(const ro_case *c, FILE *out);
+
+/* Free what the case owns (the text). */
+void caseio_clean(ro_case *c);
+
+/* The embedded default case (a dam break on an inclined plane running out onto a flat). */
+extern const char caseio_default_case[];
+
+/* Resolve a path given in the case file relative to the case file's folder into out. */
+void caseio_resolve_path(const ro_case *c, const char *path, char *out, size_t n);
+
+#endif

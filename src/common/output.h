@@ -1,0 +1,67 @@
+/* output.h -- CF-1.8 netCDF-4 writer and the diagnostics CSV.
+ *
+ * The solvers never write files: they fill an output_frame (gridded fields on the DEM grid) and an
+ * output_diag (scalars) and hand them over. Variable names are a contract (README.md, docs/output.md):
+ *   elevation(y,x); depth, velocity_x, velocity_y, speed (time,y,x);
+ *   two-phase: depth_solid, depth_fluid, porosity, velocity_solid_x/_y, velocity_fluid_x/_y,
+ *              pore_pressure_base (time,y,x);
+ *   maps: max_depth, max_speed, max_pressure, deposit_depth (y,x);
+ *   diagnostics (time): volume, volume_solid, volume_fluid, mass_error, kinetic_energy,
+ *              front_position, mean_speed.
+ * Every frame is followed by nc_sync and the maps are rewritten, so the file stays readable with the
+ * last complete snapshot if the run stops. */
+#ifndef RUNOUT_OUTPUT_H
+#define RUNOUT_OUTPUT_H
+
+#include "params.h"
+#include "status.h"
+#include "terrain.h"
+
+/* Fields of one snapshot, each an array of grid size (NULL where not applicable). Dry cells hold
+ * 0 depth and 0 velocity; wall cells are written as _FillValue. */
+typedef struct {
+  const double *depth, *velocity_x, *velocity_y;          /* required */
+  const double *depth_solid, *depth_fluid, *porosity;     /* two-phase only */
+  const double *velocity_solid_x, *velocity_solid_y;
+  const double *velocity_fluid_x, *velocity_fluid_y;
+  const double *pore_pressure_base;                        /* basal excess pore pressure (Pa) */
+} output_frame;
+
+/* Diagnostics at one snapshot time. */
+typedef struct {
+  double volume, volume_solid, volume_fluid; /* m^3 */
+  double mass_error;       /* relative: (M - M0 - inflow/outflow/erosion bookkeeping) / M0 */
+  double kinetic_energy;   /* J */
+  double front_position;   /* m: largest distance of a wet cell from the release's first wet cell
+                              along the main flow direction (x) */
+  double mean_speed;       /* m/s: volume-weighted mean speed of the moving mass */
+  double max_speed;        /* m/s (CSV only) */
+} output_diag;
+
+/* Metadata written as global attributes. */
+typedef struct {
+  const char *title;
+  const char *solver;      /* "fv" or "sph" */
+  const char *case_text;   /* full case text */
+  const char *case_path;
+  int two_phase;
+  double rho;              /* mixture density for max_pressure = rho v^2 (kg/m^3) */
+  int deflate;             /* 0..9 */
+} output_meta;
+
+typedef struct output_file output_file;
+
+/* Create the netCDF file and the CSV, define every variable, write elevation and coordinates. */
+ro_status output_open(output_file **out, const char *nc_path, const char *csv_path,
+                      const terrain *t, const output_meta *meta);
+
+/* Append one snapshot at time t (s): fields, diagnostics; updates the maps from this frame. */
+ro_status output_write(output_file *f, double t, const output_frame *fr, const output_diag *d);
+
+/* Update the maxima from an intermediate state (between snapshots); cheap, no I/O. */
+void output_track_maxima(output_file *f, const output_frame *fr);
+
+/* Write deposit_depth (from the last frame) and the maps, close both files, free f. */
+ro_status output_close(output_file *f);
+
+#endif

@@ -1,0 +1,2 @@
+/* release.c -- placeholder until the module lands. */
+#include "release.h"

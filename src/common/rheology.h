@@ -1,0 +1,48 @@
+/* rheology.h -- basal shear stress laws, point-wise and solver-independent.
+ *
+ * Each law gives the magnitude of the basal shear stress tau_b (Pa) opposing the motion, for a
+ * slope-normal thickness h (m), a bed-tangent speed v (m/s) and a basal effective normal stress
+ * sigma_eff (Pa; total normal stress minus basal pore pressure). The stress acts against the velocity.
+ * rheo_implicit_speed() applies a law implicitly over a time step: it can bring a flow to rest in one
+ * step and never reverses it. Seed equations are cited at each law (docs/model.md). */
+#ifndef RUNOUT_RHEOLOGY_H
+#define RUNOUT_RHEOLOGY_H
+
+#include "params.h"
+#include "status.h"
+
+/* Point state the laws see. */
+typedef struct {
+  double h;          /* slope-normal thickness (m) */
+  double rho;        /* density of the sheared material (kg/m^3) */
+  double sigma_eff;  /* basal effective normal stress (Pa), >= 0 */
+  double g_n;        /* gravity component normal to the bed, g cos(theta) (m/s^2) */
+} rheo_point;
+
+/* Basal shear stress magnitude (Pa) at bed-tangent speed v >= 0. tau(0) is the yield stress
+ * (the largest resisting stress a mass at rest can mobilise). */
+double rheo_tau(const rheo_params *p, const rheo_point *s, double v);
+
+/* Yield part only (the stress at v -> 0+). */
+double rheo_tau_yield(const rheo_params *p, const rheo_point *s);
+
+/* Implicit update of the speed over dt: returns v_new >= 0 solving
+ *     v_new = v_star - dt * tau(v_new) / m_area,      v_new = 0 if dt * tau_yield / m_area >= v_star,
+ * where m_area (kg/m^2) is the mass per unit bed area the stress acts on (rho h).
+ * v_new <= v_star always, so the flow is never reversed. */
+double rheo_implicit_speed(const rheo_params *p, const rheo_point *s, double v_star, double dt,
+                           double m_area);
+
+/* Effective normal stress at the base of a layer of slope-normal thickness h with relative basal
+ * excess pore pressure p_rel, for the mixture of grains rho_s and fluid rho_w with porosity n
+ * (seed 001 Eq. 5): sigma' = (1 - p_rel) (1 - n) (rho_s - rho_w) g_n h. rho_w = 0 is a dry
+ * material. Returns >= 0. */
+double rheo_sigma_eff(double rho_s, double rho_w, double n, double g_n, double h, double p_rel);
+
+/* Check parameter ranges of the selected law; message names the key and the allowed range. */
+ro_status rheo_check(const rheo_params *p);
+
+/* Name of a law as written in case files. */
+const char *rheo_name(rheo_kind k);
+
+#endif

@@ -1,0 +1,2 @@
+/* terrain.c -- placeholder until the module lands. */
+#include "terrain.h"

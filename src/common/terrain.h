@@ -1,0 +1,53 @@
+/* terrain.h -- the bed: DEM from a file (ESRI ASCII, CF netCDF, GeoTIFF with GDAL) or an analytic
+ * terrain from the case file; cell masks (walls, open cells, drainage screens, erodible depth);
+ * bilinear sampling of elevation, gradient and curvature for both solvers. */
+#ifndef RUNOUT_TERRAIN_H
+#define RUNOUT_TERRAIN_H
+
+#include "grid.h"
+#include "params.h"
+#include "status.h"
+
+/* Per-cell kind. */
+enum { TERRAIN_INSIDE = 0, TERRAIN_WALL = 1, TERRAIN_OPEN = 2 };
+
+typedef struct {
+  ro_grid grid;
+  double *z;              /* bed elevation at cell centres (m); walls and nodata hold a finite value */
+  unsigned char *kind;    /* TERRAIN_INSIDE / TERRAIN_WALL / TERRAIN_OPEN per cell */
+  double *erodible;       /* maximum erodible depth (m) per cell, or NULL when erosion is off */
+  unsigned char *screen;  /* 1 where the base is a drainage screen, or NULL */
+  char *crs_wkt;          /* CRS as WKT (from the DEM), or NULL */
+  boundary_kind boundary; /* the grid's outer edges */
+  char source[RO_PATH_MAX + 32]; /* "analytic plane_flat" or the DEM path, for output metadata */
+} terrain;
+
+/* Sampled bed at a point. */
+typedef struct {
+  double z;        /* elevation (m) */
+  double dzdx;     /* gradient (-) */
+  double dzdy;
+  double kxx, kxy, kyy; /* second derivatives (1/m): curvature tensor of the bed surface */
+} terrain_point;
+
+/* Build the terrain a case describes (reads the DEM file if any; paths relative to the case dir). */
+ro_status terrain_build(terrain *t, const ro_case *c);
+
+/* Readers used by terrain_build (exposed for tests). `nodata` says what nodata cells become. */
+ro_status terrain_read_esri(terrain *t, const char *path, boundary_kind nodata);
+ro_status terrain_read_netcdf(terrain *t, const char *path, const char *variable, boundary_kind nodata);
+ro_status terrain_read_geotiff(terrain *t, const char *path, boundary_kind nodata);
+
+/* Allocate a flat terrain of the given grid (z = 0, all inside); fields zero, screen/erodible NULL. */
+ro_status terrain_alloc_grid(terrain *t, const ro_grid *g);
+
+/* Free what the terrain owns. */
+void terrain_clean(terrain *t);
+
+/* Bilinear sample of the cell-centred elevations at (x, y); points outside are clamped to the grid. */
+void terrain_sample(const terrain *t, double x, double y, terrain_point *p);
+
+/* Bed gradient at cell (i, j) by central differences (one-sided at edges and next to walls). */
+void terrain_cell_gradient(const terrain *t, ptrdiff_t i, ptrdiff_t j, double *dzdx, double *dzdy);
+
+#endif

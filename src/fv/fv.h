@@ -1,0 +1,3 @@
+#ifndef RUNOUT_FV_H
+#define RUNOUT_FV_H
+#endif

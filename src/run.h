@@ -1,0 +1,22 @@
+/* run.h -- one run of a case: terrain, release, solver, output, summary. The CLI is a thin layer
+ * over this. */
+#ifndef RUNOUT_RUN_H
+#define RUNOUT_RUN_H
+
+#include "params.h"
+#include "status.h"
+
+typedef struct {
+  long steps;
+  double wall;            /* s */
+  double t_final;         /* s */
+  double mass_error;      /* relative */
+  double runout;          /* m: largest horizontal distance of the deposit from the release's upslope edge */
+  double max_speed;       /* m/s over the run */
+  char output[RO_PATH_MAX];
+} run_summary;
+
+/* Run a loaded case; out_path overrides [output] file when not NULL. */
+ro_status run_case(const ro_case *c, const char *out_path, run_summary *s);
+
+#endif
