@@ -17,6 +17,7 @@ src_librunout_la_SOURCES = \
 	src/common/release.c src/common/release.h \
 	src/common/output.c src/common/output.h \
 	src/common/rheology.c src/common/rheology.h \
+	src/common/exact.c src/common/exact.h \
 	src/common/version.c src/common/version.h \
 	src/fv/fv.c src/fv/fv.h \
 	src/run.c src/run.h

@@ -1,1 +1,143 @@
-int main(void) { return 0; }
+/* runout.c -- the command-line interface: parse arguments, load the case, run, report.
+ *   runout                      run the embedded default case
+ *   runout run CASE.ini [-o OUT.nc]
+ *   runout check CASE.ini       validate and print every resolved parameter
+ * Options anywhere: --threads N, -q, --help, --version. Exit 0 ok, 2 bad input, 1 run failure. */
+#include "config.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "caseio.h"
+#include "log.h"
+#include "run.h"
+#include "status.h"
+#include "version.h"
+
+static void usage(FILE *out)
+{
+  fputs("usage: runout [options] [run CASE.ini [-o OUT.nc] | check CASE.ini]\n"
+        "\n"
+        "  runout                 run the embedded default case (dam break on an inclined plane\n"
+        "                         running out onto a flat), writes runout-default.nc\n"
+        "  runout run CASE.ini    run a case; -o OUT.nc overrides [output] file\n"
+        "  runout check CASE.ini  validate a case and print every resolved parameter\n"
+        "\n"
+        "options:\n"
+        "  --threads N   number of OpenMP threads (results do not depend on it)\n"
+        "  -q            quiet: no progress line or summary\n"
+        "  --version     version, configure flags and library versions\n"
+        "  --help        this text\n"
+        "\n"
+        "exit status: 0 success, 2 bad input, 1 failure during the run\n"
+        "documentation: README.md, docs/case-file.md, docs/output.md, docs/model.md\n",
+        out);
+}
+
+static int fail(ro_status st)
+{
+  const char *msg = ro_last_error();
+  fprintf(stderr, "runout: %s\n", msg[0] ? msg : ro_strstatus(st));
+  return ro_exit_code(st);
+}
+
+static void print_summary(const run_summary *s)
+{
+  if (ro_log_get_level() < RO_LOG_NORMAL) return;
+  fprintf(stderr,
+          "runout: done: %ld steps to t = %.3f s in %.2f s wall time\n"
+          "  relative mass balance error  %.3e\n"
+          "  runout distance              %.2f m (from the highest release point to the farthest "
+          "cell deeper than 1 %% of the release depth)\n"
+          "  maximum speed                %.3f m/s\n"
+          "  output                       %s\n",
+          s->steps, s->t_final, s->wall, s->mass_error, s->runout, s->max_speed, s->output);
+}
+
+int main(int argc, char **argv)
+{
+  const char *cmd = NULL, *case_path = NULL, *out_path = NULL;
+  int threads = 0;
+  for (int a = 1; a < argc; ++a) {
+    const char *s = argv[a];
+    if (!strcmp(s, "--help") || !strcmp(s, "-h")) {
+      usage(stdout);
+      return 0;
+    } else if (!strcmp(s, "--version")) {
+      ro_print_versions(stdout);
+      return 0;
+    } else if (!strcmp(s, "-q") || !strcmp(s, "--quiet")) {
+      ro_log_set_level(RO_LOG_QUIET);
+    } else if (!strcmp(s, "--threads")) {
+      char *end = NULL;
+      long v = a + 1 < argc ? strtol(argv[a + 1], &end, 10) : -1;
+      if (a + 1 >= argc || *end != '\0' || v < 1 || v > 1024) {
+        fprintf(stderr, "runout: --threads needs a whole number from 1 to 1024\n");
+        return 2;
+      }
+      threads = (int)v;
+      ++a;
+    } else if (!strcmp(s, "-o")) {
+      if (a + 1 >= argc) {
+        fprintf(stderr, "runout: -o needs an output path\n");
+        return 2;
+      }
+      out_path = argv[++a];
+    } else if (!cmd && (!strcmp(s, "run") || !strcmp(s, "check"))) {
+      cmd = s;
+    } else if (cmd && !case_path && s[0] != '-') {
+      case_path = s;
+    } else {
+      fprintf(stderr, "runout: unexpected argument '%s' (see runout --help)\n", s);
+      return 2;
+    }
+  }
+  if (cmd && !case_path) {
+    fprintf(stderr, "runout: '%s' needs a case file (see runout --help)\n", cmd);
+    return 2;
+  }
+  if (out_path && cmd && !strcmp(cmd, "check")) {
+    fprintf(stderr, "runout: -o goes with run, not check\n");
+    return 2;
+  }
+#ifdef _OPENMP
+  if (threads > 0) omp_set_num_threads(threads);
+#else
+  (void)threads;
+#endif
+
+  ro_case c;
+  ro_status st = cmd ? caseio_load_file(&c, case_path)
+                     : caseio_load_string(&c, caseio_default_case, "<default>");
+  if (st != RO_OK) return fail(st);
+  if (cmd && !strcmp(cmd, "check")) {
+    caseio_print(&c, stdout);
+    caseio_clean(&c);
+    return 0;
+  }
+  if (!cmd)
+    ro_info("runout: running the embedded default case: a %s\n",
+            "3 m deep dam break on a 30 degree plane running out onto a flat (Voellmy rheology)");
+  run_summary sum;
+  st = run_case(&c, out_path, &sum);
+  if (st != RO_OK) {
+    int code = fail(st);
+    if (st == RO_EUNSTABLE || st == RO_EINTERRUPT)
+      fprintf(stderr, "runout: %s keeps the last complete snapshot\n", sum.output);
+    caseio_clean(&c);
+    return code;
+  }
+  print_summary(&sum);
+  if (!cmd && ro_log_get_level() >= RO_LOG_NORMAL)
+    fprintf(stderr,
+            "runout: %s holds depth and velocity every %g s on the DEM grid, the maximum depth,\n"
+            "  speed and impact pressure maps, the deposit, and the volume/energy/front series (also in\n"
+            "  the .csv beside it). Look at it with: ncdump -h %s, or runout-plot %s\n",
+            sum.output, c.output.interval, sum.output, sum.output);
+  caseio_clean(&c);
+  return 0;
+}

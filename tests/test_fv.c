@@ -1,8 +1,402 @@
-/* placeholder */
+/* test_fv.c -- verification of the finite-volume solver against exact solutions and invariants:
+ * Ritter and Stoker dam breaks (L1 error and observed order, REFERENCES.md 1), lake at rest over an
+ * immersed and an emerged bump and in a bowl with the slope correction (to round-off), a static mass
+ * below its friction angle (exactly at rest), the Voellmy slab (REFERENCES.md 2), mass conservation
+ * with wet/dry fronts and open boundaries, and independence of the thread count. */
 #include "testutil.h"
-static void t_placeholder(void **state) { (void)state; assert_true(1); }
+
+#include <stdlib.h>
+#include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include <gsl/gsl_fit.h>
+
+#include "caseio.h"
+#include "exact.h"
+#include "fv/fv.h"
+#include "release.h"
+#include "terrain.h"
+
+#define G 9.81
+
+typedef struct {
+  ro_case c;
+  terrain t;
+  release r;
+  fv_solver *fv;
+} sim;
+
+static void sim_open(sim *s, const char *text)
+{
+  memset(s, 0, sizeof *s);
+  ro_status st = caseio_load_string(&s->c, text, "<test>");
+  if (st != RO_OK) print_error("case: %s\n", ro_last_error());
+  assert_int_equal(st, RO_OK);
+  st = terrain_build(&s->t, &s->c);
+  if (st != RO_OK) print_error("terrain: %s\n", ro_last_error());
+  assert_int_equal(st, RO_OK);
+  st = release_build(&s->r, &s->c, &s->t);
+  if (st != RO_OK) print_error("release: %s\n", ro_last_error());
+  assert_int_equal(st, RO_OK);
+}
+
+/* Replace the release depths by a free-surface level: depth = max(0, level - z). */
+static void sim_level(sim *s, double level)
+{
+  ptrdiff_t n = ro_grid_size(&s->t.grid);
+  for (ptrdiff_t k = 0; k < n; ++k)
+    s->r.depth[k] = s->t.kind[k] == TERRAIN_INSIDE && level > s->t.z[k] ? level - s->t.z[k] : 0.0;
+}
+
+static void sim_start(sim *s)
+{
+  ro_status st = fv_create(&s->fv, &s->c, &s->t, &s->r);
+  if (st != RO_OK) print_error("fv_create: %s\n", ro_last_error());
+  assert_int_equal(st, RO_OK);
+}
+
+static void sim_run(sim *s, double t_end)
+{
+  while (fv_time(s->fv) < t_end * (1 - 1e-14)) {
+    double dt;
+    ro_status st = fv_step(s->fv, t_end - fv_time(s->fv), &dt);
+    if (st != RO_OK) print_error("fv_step: %s\n", ro_last_error());
+    assert_int_equal(st, RO_OK);
+  }
+}
+
+static void sim_close(sim *s)
+{
+  fv_free(s->fv);
+  release_clean(&s->r);
+  terrain_clean(&s->t);
+  caseio_clean(&s->c);
+}
+
+/* ------------------------------------------------------------------ dam breaks */
+
+static const char *dambreak_case =
+    "[terrain]\ntype = plane\nslope_deg = 0\nnx = %d\nny = 1\ndx = %.17g\nboundary = wall\n"
+    "[release]\ntype = box\nx_min = -1\nx_max = 5\ny_min = -1\ny_max = 1e6\ndepth = 0.005\n"
+    "[rheology]\nlaw = none\n"
+    "[solver]\nt_end = 6\ncfl = 0.45\nh_dry = 1e-10\norder = %d\nlimiter = %s\n"
+    "slope_correction = false\n";
+
+/* L1 depth error (m) at T = 6 s over the 10 m channel; hr = 0 is Ritter, else Stoker. */
+static double dambreak_l1(int nx, double hr, int order, const char *limiter)
+{
+  char text[1024];
+  snprintf(text, sizeof text, dambreak_case, nx, 10.0 / nx, order, limiter);
+  sim s;
+  sim_open(&s, text);
+  double cm = 0.0;
+  if (hr > 0.0) {
+    for (ptrdiff_t i = 0; i < nx; ++i)
+      if (s.r.depth[i] == 0.0) s.r.depth[i] = hr;
+    assert_int_equal(exact_stoker_cm(0.005, hr, G, &cm), RO_OK);
+  }
+  sim_start(&s);
+  sim_run(&s, 6.0);
+  output_frame fr;
+  fv_frame(s.fv, &fr);
+  double err = 0.0, dx = 10.0 / nx;
+  for (ptrdiff_t i = 0; i < nx; ++i) {
+    double x = (i + 0.5) * dx, h, u;
+    if (hr > 0.0)
+      exact_stoker(x, 6.0, 5.0, 0.005, hr, cm, G, &h, &u);
+    else
+      exact_ritter(x, 6.0, 5.0, 0.005, G, &h, &u);
+    err += fabs(fr.depth[i] - h) * dx;
+  }
+  sim_close(&s);
+  return err / 10.0;
+}
+
+static double fit_order(const double *n, const double *e, int m)
+{
+  double lx[8], ly[8], c0, c1, c00, c01, c11, sumsq;
+  for (int k = 0; k < m; ++k) {
+    lx[k] = log(10.0 / n[k]);
+    ly[k] = log(e[k]);
+  }
+  gsl_fit_linear(lx, 1, ly, 1, (size_t)m, &c0, &c1, &c00, &c01, &c11, &sumsq);
+  return c1;
+}
+
+static void t_ritter(void **state)
+{
+  (void)state;
+  const double n[3] = {100, 200, 400};
+  double e[3];
+  for (int k = 0; k < 3; ++k) {
+    e[k] = dambreak_l1((int)n[k], 0.0, 2, "vanleer");
+    print_message("Ritter nx = %4.0f: L1 depth error %.4e m (%.3f %% of h_l)\n", n[k], e[k],
+                  100 * e[k] / 0.005);
+  }
+  double p = fit_order(n, e, 3);
+  print_message("Ritter observed order %.3f\n", p);
+  assert_true(e[1] < 2.0e-5); /* 0.4 % of h_l at dx = 5 cm */
+  assert_true(p > 0.8);
+}
+
+static void t_stoker(void **state)
+{
+  (void)state;
+  const double n[3] = {100, 200, 400};
+  double e[3];
+  for (int k = 0; k < 3; ++k) {
+    e[k] = dambreak_l1((int)n[k], 0.001, 2, "vanleer");
+    print_message("Stoker nx = %4.0f: L1 depth error %.4e m (%.3f %% of h_l)\n", n[k], e[k],
+                  100 * e[k] / 0.005);
+  }
+  double p = fit_order(n, e, 3);
+  print_message("Stoker observed order %.3f\n", p);
+  assert_true(e[1] < 2.0e-5);
+  assert_true(p > 0.8);
+}
+
+/* Stoker constants of REFERENCES.md 1 (exact solution module). */
+static void t_stoker_constants(void **state)
+{
+  (void)state;
+  double cm;
+  assert_int_equal(exact_stoker_cm(0.005, 0.001, G, &cm), RO_OK);
+  assert_close(cm, 0.1578324867, 1e-9, 0.0);
+  double hm = cm * cm / G, um = 2 * (sqrt(G * 0.005) - cm);
+  assert_close(hm, 0.00253936, 2e-6, 0.0);
+  assert_close(um, 0.12727972, 1e-7, 0.0);
+  assert_close(hm * um / (hm - 0.001), 0.20996340, 1e-7, 0.0);
+  double h, u;
+  exact_ritter(5.0, 3.0, 5.0, 0.005, G, &h, &u); /* at the dam: 4 h_l / 9, 2 c_l / 3 */
+  assert_close(h, 4 * 0.005 / 9, 1e-14, 0.0);
+  assert_close(u, 0.147648, 1e-5, 0.0);
+}
+
+/* ------------------------------------------------------------------ lake at rest */
+
+static void lake(const char *terrain_text, double level, int nx, int ny, double t_end)
+{
+  char text[2048];
+  snprintf(text, sizeof text,
+           "%s\nnx = %d\nny = %d\n"
+           "[release]\ntype = box\nx_min = -1e6\nx_max = 1e6\ny_min = -1e6\ny_max = 1e6\ndepth = 1\n"
+           "[rheology]\nlaw = none\n[solver]\nh_dry = 1e-12\n",
+           terrain_text, nx, ny);
+  sim s;
+  sim_open(&s, text);
+  sim_level(&s, level);
+  sim_start(&s);
+  sim_run(&s, t_end);
+  output_frame fr;
+  fv_frame(s.fv, &fr);
+  double umax = 0.0, emax = 0.0;
+  for (ptrdiff_t k = 0; k < (ptrdiff_t)nx * ny; ++k) {
+    umax = fmax(umax, hypot(fr.velocity_x[k], fr.velocity_y[k]));
+    if (fr.depth[k] > 0.0) emax = fmax(emax, fabs(fr.depth[k] + s.t.z[k] - level));
+    else assert_true(s.t.z[k] >= level - 1e-15);
+  }
+  print_message("lake at rest (level %.2f m): max |u| = %.2e m/s, max |eta - level| = %.2e m after "
+                "%ld steps\n", level, umax, emax, fv_steps(s.fv));
+  assert_true(umax < 1e-13);
+  assert_true(emax < 1e-14);
+  sim_close(&s);
+}
+
+static void t_lake_immersed(void **state)
+{
+  (void)state;
+  lake("[terrain]\ntype = bump\ndx = 0.25\nbump_height = 0.2\nbump_a = 0.05\nbump_x = 10", 0.5,
+       100, 1, 20.0);
+}
+
+static void t_lake_emerged(void **state)
+{
+  (void)state;
+  lake("[terrain]\ntype = bump\ndx = 0.25\nbump_height = 0.2\nbump_a = 0.05\nbump_x = 10", 0.1, 100, 1,
+       20.0);
+}
+
+/* 2-D bowl with the slope correction: g cos^2(theta) varies from cell to cell. */
+static void t_lake_bowl_slope_correction(void **state)
+{
+  (void)state;
+  lake("[solver]\nslope_correction = true\n[terrain]\ntype = bowl\ndx = 1\nbowl_curvature = 0.02\nz0 = 0",
+       8.0, 60, 50, 10.0);
+}
+
+/* ------------------------------------------------------------------ friction */
+
+static const char *pile_case =
+    "[terrain]\ntype = plane\nslope_deg = %g\nnx = 80\nny = 60\ndx = 1\nz0 = 100\n"
+    "[release]\ntype = cap\nxc = 40\nyc = 30\nrx = 15\nry = 12\ndepth = 1.5\nporosity = 0.4\n"
+    "pore_pressure = 0\n"
+    "[material]\nrho_s = 2000\nrho_w = 0\n"
+    "[rheology]\nlaw = coulomb\ntan_phi = %.17g\n";
+
+/* A mass below its friction angle stays exactly at rest: no creep, no numerical diffusion. */
+static void t_static_mass(void **state)
+{
+  (void)state;
+  char text[1024];
+  snprintf(text, sizeof text, pile_case, 20.0, tan(30.0 * M_PI / 180.0));
+  sim s;
+  sim_open(&s, text);
+  sim_start(&s);
+  output_frame fr;
+  fv_frame(s.fv, &fr);
+  ptrdiff_t n = ro_grid_size(&s.t.grid);
+  double *h0 = malloc((size_t)n * sizeof *h0);
+  memcpy(h0, fr.depth, (size_t)n * sizeof *h0);
+  sim_run(&s, 20.0);
+  fv_frame(s.fv, &fr);
+  double dh = 0.0, umax = 0.0;
+  for (ptrdiff_t k = 0; k < n; ++k) {
+    dh = fmax(dh, fabs(fr.depth[k] - h0[k]));
+    umax = fmax(umax, hypot(fr.velocity_x[k], fr.velocity_y[k]));
+  }
+  print_message("static mass on 20 deg, phi = 30 deg: max |h - h0| = %.3e m, max |u| = %.3e m/s "
+                "after %ld steps\n", dh, umax, fv_steps(s.fv));
+  assert_true(dh == 0.0);
+  assert_true(umax == 0.0);
+  free(h0);
+  sim_close(&s);
+
+  /* the same mass above its friction angle moves: the test can fail */
+  snprintf(text, sizeof text, pile_case, 35.0, tan(30.0 * M_PI / 180.0));
+  sim_open(&s, text);
+  sim_start(&s);
+  sim_run(&s, 2.0);
+  output_diag d;
+  fv_diag(s.fv, &d);
+  print_message("same mass on 35 deg: max speed %.3f m/s at 2 s\n", d.max_speed);
+  assert_true(d.max_speed > 1.0);
+  sim_close(&s);
+}
+
+/* Voellmy slab of slope-normal thickness 2 m on a 30 degree plane (REFERENCES.md 2): the speed in
+ * the uniform middle of a long slab follows u_inf tanh(t / tau). */
+static void t_voellmy_slab(void **state)
+{
+  (void)state;
+  const double th = 30.0 * M_PI / 180.0, hn = 2.0;
+  char text[1024];
+  snprintf(text, sizeof text,
+           "[terrain]\ntype = plane\nslope_deg = 30\nnx = 1600\nny = 3\ndx = 1\nz0 = 1000\n"
+           "boundary = open\n"
+           "[release]\ntype = box\nx_min = 0\nx_max = 1600\ny_min = -1\ny_max = 10\ndepth = %.17g\n"
+           "porosity = 0\n[material]\nrho_s = 2000\nrho_w = 0\n"
+           "[rheology]\nlaw = voellmy\ntan_phi = 0.2\nxi = 500\n[solver]\nslope_correction = true\n",
+           hn / cos(th));
+  sim s;
+  sim_open(&s, text);
+  sim_start(&s);
+  const double times[3] = {5.0, 10.0, 20.0};
+  for (int q = 0; q < 3; ++q) {
+    sim_run(&s, times[q]);
+    output_frame fr;
+    fv_frame(s.fv, &fr);
+    ptrdiff_t k = 1 * 1600 + 800; /* middle row, middle of the slab */
+    double U = fr.velocity_x[k];
+    double v = U / cos(th); /* bed-tangent speed along the fall line */
+    double ue, se;
+    exact_voellmy_slab(times[q], th, 0.2, 500.0, hn, G, &ue, &se);
+    print_message("Voellmy slab t = %4.1f s: speed %.5f m/s, exact %.5f m/s (%.2e rel.)\n", times[q], v,
+                  ue, (v - ue) / ue);
+    assert_close(v, ue, 1e-4, 0.0);
+  }
+  double ue, se;
+  exact_voellmy_slab(5.0, th, 0.2, 500.0, hn, G, &ue, &se);
+  assert_close(ue, 12.83066, 1e-6, 0.0); /* REFERENCES.md 2 numbers */
+  exact_voellmy_slab(10.0, th, 0.2, 500.0, hn, G, &ue, &se);
+  assert_close(se, 113.0134, 1e-6, 0.0);
+  sim_close(&s);
+}
+
+/* ------------------------------------------------------------------ conservation, threads */
+
+static const char *spread_case =
+    "[terrain]\ntype = plane_flat\nslope_deg = 25\nslope_length = 60\nnx = 150\nny = 60\ndx = 1\n"
+    "z0 = 50\nboundary = %s\n"
+    "[release]\ntype = ellipse\nxc = 15\nyc = 30\nrx = 10\nry = 8\ndepth = 3\npore_pressure = 0.5\n"
+    "[rheology]\nlaw = voellmy\ntan_phi = 0.2\nxi = 400\n";
+
+static void t_mass_conservation(void **state)
+{
+  (void)state;
+  char text[1024];
+  snprintf(text, sizeof text, spread_case, "wall");
+  sim s;
+  sim_open(&s, text);
+  sim_start(&s);
+  sim_run(&s, 40.0);
+  output_diag d;
+  fv_diag(s.fv, &d);
+  print_message("walls: volume %.10f m^3 after %ld steps, relative mass error %.3e\n", d.volume,
+                fv_steps(s.fv), d.mass_error);
+  assert_true(fabs(d.mass_error) < 1e-13);
+  sim_close(&s);
+
+  /* open boundaries: what leaves is booked as outflow */
+  snprintf(text, sizeof text, spread_case, "open");
+  sim_open(&s, text);
+  s.c.rheology.tan_phi = 0.05;
+  sim_start(&s);
+  sim_run(&s, 40.0);
+  fv_diag(s.fv, &d);
+  print_message("open: volume %.6f of %.6f m^3 left, relative mass error %.3e\n", d.volume,
+                s.r.volume, d.mass_error);
+  assert_true(d.volume < 0.9 * s.r.volume); /* mass did leave */
+  assert_true(fabs(d.mass_error) < 1e-13);
+  sim_close(&s);
+}
+
+static void t_thread_independence(void **state)
+{
+  (void)state;
+#ifdef _OPENMP
+  char text[1024];
+  snprintf(text, sizeof text, spread_case, "wall");
+  double *res[2] = {NULL, NULL};
+  ptrdiff_t n = 0;
+  for (int q = 0; q < 2; ++q) {
+    omp_set_num_threads(q + 1);
+    sim s;
+    sim_open(&s, text);
+    sim_start(&s);
+    sim_run(&s, 10.0);
+    output_frame fr;
+    fv_frame(s.fv, &fr);
+    n = ro_grid_size(&s.t.grid);
+    res[q] = malloc(3 * (size_t)n * sizeof(double));
+    memcpy(res[q], fr.depth, (size_t)n * sizeof(double));
+    memcpy(res[q] + n, fr.velocity_x, (size_t)n * sizeof(double));
+    memcpy(res[q] + 2 * n, fr.velocity_y, (size_t)n * sizeof(double));
+    sim_close(&s);
+  }
+  assert_int_equal(memcmp(res[0], res[1], 3 * (size_t)n * sizeof(double)), 0);
+  free(res[0]);
+  free(res[1]);
+  omp_set_num_threads(2);
+#else
+  skip();
+#endif
+}
+
 int main(void)
 {
-  const struct CMUnitTest tests[] = {cmocka_unit_test(t_placeholder)};
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(t_stoker_constants),
+      cmocka_unit_test(t_ritter),
+      cmocka_unit_test(t_stoker),
+      cmocka_unit_test(t_lake_immersed),
+      cmocka_unit_test(t_lake_emerged),
+      cmocka_unit_test(t_lake_bowl_slope_correction),
+      cmocka_unit_test(t_static_mass),
+      cmocka_unit_test(t_voellmy_slab),
+      cmocka_unit_test(t_mass_conservation),
+      cmocka_unit_test(t_thread_independence),
+  };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

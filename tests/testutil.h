@@ -5,6 +5,7 @@
 #define RUNOUT_TESTUTIL_H
 
 #include <math.h>
+#include <string.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>

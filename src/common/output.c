@@ -1,2 +1,602 @@
-/* output.c -- placeholder until the module lands. */
+/* output.c -- CF-1.8 netCDF-4 writer and the diagnostics CSV (see output.h, docs/output.md).
+ *
+ * One output_file holds the open netCDF id, the CSV stream, a copy of the wall mask and the
+ * workspaces allocated once in output_open: the running maxima (max depth, max speed, max impact
+ * pressure), the deposit (depth of the last frame) and one scratch field used to mask walls and to
+ * compute the speed. output_write never allocates. */
+#if !defined(_POSIX_C_SOURCE) || _POSIX_C_SOURCE < 200809L
+#undef _POSIX_C_SOURCE
+#define _POSIX_C_SOURCE 200809L /* gmtime_r */
+#endif
+
+#include "config.h"
 #include "output.h"
+#include "version.h"
+
+#include <errno.h>
+#include <math.h>
+#include <netcdf.h>
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+
+/* Value written in wall cells and in fields the solver does not provide. */
+#define OUTPUT_FILL NC_FILL_DOUBLE
+
+/* HDF5 refuses chunks of 4 GiB or more; the {1, ny, nx} chunk is split along y beyond this. */
+#define OUTPUT_CHUNK_BYTES_MAX ((size_t)0xFFFFFFFFu - 1u)
+
+#define OUTPUT_CSV_HEADER                                                                          \
+  "time,volume,volume_solid,volume_fluid,mass_error,kinetic_energy,front_position,mean_speed,"     \
+  "max_speed\n"
+
+/* Data variables apart from elevation, in the order they are defined. */
+enum {
+  /* frame fields (time, y, x) */
+  OV_DEPTH, OV_VX, OV_VY, OV_SPEED,
+  OV_DEPTH_SOLID, OV_DEPTH_FLUID, OV_POROSITY,
+  OV_VSX, OV_VSY, OV_VFX, OV_VFY,
+  OV_PORE_PRESSURE,
+  /* maps (y, x) */
+  OV_MAX_DEPTH, OV_MAX_SPEED, OV_MAX_PRESSURE, OV_DEPOSIT,
+  /* diagnostics (time) */
+  OV_VOLUME, OV_VOLUME_SOLID, OV_VOLUME_FLUID, OV_MASS_ERROR, OV_KINETIC_ENERGY,
+  OV_FRONT_POSITION, OV_MEAN_SPEED,
+  OV_COUNT
+};
+
+#define OV_FIRST_FIELD OV_DEPTH
+#define OV_LAST_FIELD OV_PORE_PRESSURE
+#define OV_FIRST_DIAG OV_VOLUME
+#define OV_N_DIAG (OV_COUNT - OV_FIRST_DIAG)
+
+typedef enum { SHAPE_FIELD, SHAPE_MAP, SHAPE_DIAG } out_shape;
+
+typedef struct {
+  const char *name;
+  const char *long_name;
+  const char *units;
+  out_shape shape;
+  int two_phase_only;
+} out_var;
+
+static const out_var out_vars[OV_COUNT] = {
+    [OV_DEPTH] = {"depth", "vertical flow depth", "m", SHAPE_FIELD, 0},
+    [OV_VX] = {"velocity_x", "depth-averaged flow velocity, x component", "m s-1", SHAPE_FIELD, 0},
+    [OV_VY] = {"velocity_y", "depth-averaged flow velocity, y component", "m s-1", SHAPE_FIELD, 0},
+    [OV_SPEED] = {"speed", "depth-averaged flow speed", "m s-1", SHAPE_FIELD, 0},
+    [OV_DEPTH_SOLID] = {"depth_solid", "vertical depth of the solid phase", "m", SHAPE_FIELD, 1},
+    [OV_DEPTH_FLUID] = {"depth_fluid", "vertical depth of the fluid phase", "m", SHAPE_FIELD, 1},
+    [OV_POROSITY] = {"porosity", "porosity", "1", SHAPE_FIELD, 1},
+    [OV_VSX] = {"velocity_solid_x", "depth-averaged solid velocity, x component", "m s-1",
+                SHAPE_FIELD, 1},
+    [OV_VSY] = {"velocity_solid_y", "depth-averaged solid velocity, y component", "m s-1",
+                SHAPE_FIELD, 1},
+    [OV_VFX] = {"velocity_fluid_x", "depth-averaged fluid velocity, x component", "m s-1",
+                SHAPE_FIELD, 1},
+    [OV_VFY] = {"velocity_fluid_y", "depth-averaged fluid velocity, y component", "m s-1",
+                SHAPE_FIELD, 1},
+    [OV_PORE_PRESSURE] = {"pore_pressure_base", "basal excess pore pressure", "Pa", SHAPE_FIELD, 0},
+    [OV_MAX_DEPTH] = {"max_depth", "maximum vertical flow depth over the run", "m", SHAPE_MAP, 0},
+    [OV_MAX_SPEED] = {"max_speed", "maximum flow speed over the run", "m s-1", SHAPE_MAP, 0},
+    [OV_MAX_PRESSURE] = {"max_pressure", "maximum impact pressure rho v^2 over the run", "Pa",
+                         SHAPE_MAP, 0},
+    [OV_DEPOSIT] = {"deposit_depth", "vertical flow depth at the last snapshot (deposit)", "m",
+                    SHAPE_MAP, 0},
+    [OV_VOLUME] = {"volume", "volume of the moving mass", "m3", SHAPE_DIAG, 0},
+    [OV_VOLUME_SOLID] = {"volume_solid", "volume of the solid phase", "m3", SHAPE_DIAG, 0},
+    [OV_VOLUME_FLUID] = {"volume_fluid", "volume of the fluid phase", "m3", SHAPE_DIAG, 0},
+    [OV_MASS_ERROR] = {"mass_error", "relative mass balance error", "1", SHAPE_DIAG, 0},
+    [OV_KINETIC_ENERGY] = {"kinetic_energy", "kinetic energy of the moving mass", "J", SHAPE_DIAG,
+                           0},
+    [OV_FRONT_POSITION] = {"front_position", "front position along x from the release", "m",
+                           SHAPE_DIAG, 0},
+    [OV_MEAN_SPEED] = {"mean_speed", "volume-weighted mean speed of the moving mass", "m s-1",
+                       SHAPE_DIAG, 0},
+};
+
+struct output_file {
+  int ncid;
+  FILE *csv;
+  char *nc_path, *csv_path;
+  ro_grid grid;
+  ptrdiff_t n;            /* cells */
+  ptrdiff_t n_wall;       /* wall cells */
+  unsigned char *wall;    /* 1 at wall cells (copy of the terrain mask) */
+  int two_phase;
+  double rho;
+  size_t n_frames;        /* frames written = next time index */
+  int have_maxima;        /* the maxima have seen at least one state */
+  int dim_time, dim_y, dim_x;
+  int var_time, var_x, var_y, var_crs, var_elevation;
+  int var[OV_COUNT];      /* -1 where not defined */
+  double *block;          /* one allocation for the five arrays below */
+  double *max_depth, *max_speed, *max_pressure; /* running maxima; walls hold the fill value */
+  double *deposit;        /* depth of the last frame; walls hold the fill value */
+  double *work;           /* scratch field */
+};
+
+/* ---- small helpers ---- */
+
+static ro_status out_nc_error(const char *path, int rc, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+
+static ro_status out_nc_error(const char *path, int rc, const char *fmt, ...)
+{
+  char what[256];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(what, sizeof what, fmt, ap);
+  va_end(ap);
+  return ro_error(RO_EIO, "%s: %s: %s", path, what, nc_strerror(rc));
+}
+
+/* nc_create failed. HDF5 reports a missing folder as "Permission denied": name the folder. */
+static ro_status out_create_error(const char *path, int rc)
+{
+  const char *slash = strrchr(path, '/');
+  struct stat st;
+  char dir[RO_PATH_MAX];
+  if (slash && slash != path && (size_t)(slash - path) < sizeof dir) {
+    memcpy(dir, path, (size_t)(slash - path));
+    dir[slash - path] = '\0';
+    if (stat(dir, &st) != 0)
+      return out_nc_error(path, rc, "cannot create (folder %s: %s)", dir, strerror(errno));
+    if (!S_ISDIR(st.st_mode))
+      return out_nc_error(path, rc, "cannot create (%s is not a folder)", dir);
+  }
+  return out_nc_error(path, rc, "cannot create");
+}
+
+static int out_put_text(int ncid, int varid, const char *name, const char *value)
+{
+  return nc_put_att_text(ncid, varid, name, strlen(value), value);
+}
+
+static char *out_strdup(const char *s)
+{
+  size_t len = strlen(s) + 1;
+  char *d = malloc(len);
+  if (d) memcpy(d, s, len);
+  return d;
+}
+
+static const double *out_frame_field(const output_frame *fr, int v)
+{
+  switch (v) {
+  case OV_DEPTH: return fr->depth;
+  case OV_VX: return fr->velocity_x;
+  case OV_VY: return fr->velocity_y;
+  case OV_DEPTH_SOLID: return fr->depth_solid;
+  case OV_DEPTH_FLUID: return fr->depth_fluid;
+  case OV_POROSITY: return fr->porosity;
+  case OV_VSX: return fr->velocity_solid_x;
+  case OV_VSY: return fr->velocity_solid_y;
+  case OV_VFX: return fr->velocity_fluid_x;
+  case OV_VFY: return fr->velocity_fluid_y;
+  case OV_PORE_PRESSURE: return fr->pore_pressure_base;
+  default: return NULL;
+  }
+}
+
+static void out_free(output_file *f)
+{
+  if (!f) return;
+  free(f->block);
+  free(f->wall);
+  free(f->nc_path);
+  free(f->csv_path);
+  free(f);
+}
+
+/* ---- definition ---- */
+
+/* Attributes common to every data variable: long_name, units, grid_mapping, _FillValue. */
+static ro_status out_def_attrs(output_file *f, int varid, const char *name, const char *long_name,
+                               const char *units, int gridded)
+{
+  double fill = OUTPUT_FILL;
+  int rc;
+  if ((rc = out_put_text(f->ncid, varid, "long_name", long_name)) != NC_NOERR ||
+      (rc = out_put_text(f->ncid, varid, "units", units)) != NC_NOERR)
+    return out_nc_error(f->nc_path, rc, "attributes of %s", name);
+  if (gridded && f->var_crs >= 0 &&
+      (rc = out_put_text(f->ncid, varid, "grid_mapping", "crs")) != NC_NOERR)
+    return out_nc_error(f->nc_path, rc, "grid_mapping of %s", name);
+  if ((rc = nc_def_var_fill(f->ncid, varid, 0, &fill)) != NC_NOERR)
+    return out_nc_error(f->nc_path, rc, "_FillValue of %s", name);
+  return RO_OK;
+}
+
+/* Chunking {1, ny, nx} (split along y if a chunk would reach 4 GiB), then deflate. */
+static ro_status out_def_storage(output_file *f, int varid, const char *name, int ndims, int level)
+{
+  size_t nx = (size_t)f->grid.nx, ny = (size_t)f->grid.ny;
+  size_t cy = ny, chunks[3];
+  int rc;
+  if (nx * ny > OUTPUT_CHUNK_BYTES_MAX / sizeof(double)) {
+    cy = OUTPUT_CHUNK_BYTES_MAX / sizeof(double) / nx;
+    if (cy == 0) cy = 1;
+  }
+  if (ndims == 3) {
+    chunks[0] = 1;
+    chunks[1] = cy;
+    chunks[2] = nx;
+  } else {
+    chunks[0] = cy;
+    chunks[1] = nx;
+  }
+  if ((rc = nc_def_var_chunking(f->ncid, varid, NC_CHUNKED, chunks)) != NC_NOERR)
+    return out_nc_error(f->nc_path, rc, "chunking of %s", name);
+  if (level > 0 && (rc = nc_def_var_deflate(f->ncid, varid, 1, 1, level)) != NC_NOERR)
+    return out_nc_error(f->nc_path, rc, "deflate of %s", name);
+  return RO_OK;
+}
+
+static ro_status out_def_coords(output_file *f)
+{
+  int rc;
+  if ((rc = nc_def_dim(f->ncid, "time", NC_UNLIMITED, &f->dim_time)) != NC_NOERR ||
+      (rc = nc_def_dim(f->ncid, "y", (size_t)f->grid.ny, &f->dim_y)) != NC_NOERR ||
+      (rc = nc_def_dim(f->ncid, "x", (size_t)f->grid.nx, &f->dim_x)) != NC_NOERR)
+    return out_nc_error(f->nc_path, rc, "defining dimensions");
+
+  if ((rc = nc_def_var(f->ncid, "time", NC_DOUBLE, 1, &f->dim_time, &f->var_time)) != NC_NOERR ||
+      (rc = out_put_text(f->ncid, f->var_time, "long_name", "time since release")) != NC_NOERR ||
+      (rc = out_put_text(f->ncid, f->var_time, "standard_name", "time")) != NC_NOERR ||
+      (rc = out_put_text(f->ncid, f->var_time, "units", "s since 1970-01-01 00:00:00")) !=
+          NC_NOERR ||
+      (rc = out_put_text(f->ncid, f->var_time, "calendar", "standard")) != NC_NOERR ||
+      (rc = out_put_text(f->ncid, f->var_time, "axis", "T")) != NC_NOERR)
+    return out_nc_error(f->nc_path, rc, "defining time");
+
+  if ((rc = nc_def_var(f->ncid, "y", NC_DOUBLE, 1, &f->dim_y, &f->var_y)) != NC_NOERR ||
+      (rc = out_put_text(f->ncid, f->var_y, "long_name", "y coordinate of cell centre")) !=
+          NC_NOERR ||
+      (rc = out_put_text(f->ncid, f->var_y, "standard_name", "projection_y_coordinate")) !=
+          NC_NOERR ||
+      (rc = out_put_text(f->ncid, f->var_y, "units", "m")) != NC_NOERR ||
+      (rc = out_put_text(f->ncid, f->var_y, "axis", "Y")) != NC_NOERR)
+    return out_nc_error(f->nc_path, rc, "defining y");
+
+  if ((rc = nc_def_var(f->ncid, "x", NC_DOUBLE, 1, &f->dim_x, &f->var_x)) != NC_NOERR ||
+      (rc = out_put_text(f->ncid, f->var_x, "long_name", "x coordinate of cell centre")) !=
+          NC_NOERR ||
+      (rc = out_put_text(f->ncid, f->var_x, "standard_name", "projection_x_coordinate")) !=
+          NC_NOERR ||
+      (rc = out_put_text(f->ncid, f->var_x, "units", "m")) != NC_NOERR ||
+      (rc = out_put_text(f->ncid, f->var_x, "axis", "X")) != NC_NOERR)
+    return out_nc_error(f->nc_path, rc, "defining x");
+  return RO_OK;
+}
+
+static ro_status out_def_crs(output_file *f, const char *wkt)
+{
+  int rc;
+  if ((rc = nc_def_var(f->ncid, "crs", NC_INT, 0, NULL, &f->var_crs)) != NC_NOERR ||
+      (rc = out_put_text(f->ncid, f->var_crs, "long_name", "coordinate reference system")) !=
+          NC_NOERR ||
+      (rc = out_put_text(f->ncid, f->var_crs, "crs_wkt", wkt)) != NC_NOERR ||
+      (rc = out_put_text(f->ncid, f->var_crs, "spatial_ref", wkt)) != NC_NOERR)
+    return out_nc_error(f->nc_path, rc, "defining crs");
+  return RO_OK;
+}
+
+static ro_status out_def_data(output_file *f, int level)
+{
+  int dims3[3] = {f->dim_time, f->dim_y, f->dim_x};
+  int dims2[2] = {f->dim_y, f->dim_x};
+  ro_status s;
+  int rc;
+
+  if ((rc = nc_def_var(f->ncid, "elevation", NC_DOUBLE, 2, dims2, &f->var_elevation)) != NC_NOERR)
+    return out_nc_error(f->nc_path, rc, "defining elevation");
+  if ((rc = out_put_text(f->ncid, f->var_elevation, "standard_name", "surface_altitude")) !=
+      NC_NOERR)
+    return out_nc_error(f->nc_path, rc, "attributes of elevation");
+  if ((s = out_def_attrs(f, f->var_elevation, "elevation", "bed elevation", "m", 1)) != RO_OK ||
+      (s = out_def_storage(f, f->var_elevation, "elevation", 2, level)) != RO_OK)
+    return s;
+
+  for (int v = 0; v < OV_COUNT; v++) {
+    const out_var *d = &out_vars[v];
+    int ndims = d->shape == SHAPE_FIELD ? 3 : d->shape == SHAPE_MAP ? 2 : 1;
+    const int *dims = d->shape == SHAPE_FIELD ? dims3
+                      : d->shape == SHAPE_MAP ? dims2
+                                              : &f->dim_time;
+    f->var[v] = -1;
+    if (d->two_phase_only && !f->two_phase) continue;
+    if ((rc = nc_def_var(f->ncid, d->name, NC_DOUBLE, ndims, dims, &f->var[v])) != NC_NOERR)
+      return out_nc_error(f->nc_path, rc, "defining %s", d->name);
+    if ((s = out_def_attrs(f, f->var[v], d->name, d->long_name, d->units,
+                           d->shape != SHAPE_DIAG)) != RO_OK)
+      return s;
+    if (d->shape != SHAPE_DIAG &&
+        (s = out_def_storage(f, f->var[v], d->name, ndims, level)) != RO_OK)
+      return s;
+  }
+  return RO_OK;
+}
+
+static ro_status out_def_globals(output_file *f, const terrain *t, const output_meta *meta)
+{
+  char stamp[32] = "unknown time";
+  char *history;
+  const char *solver = meta->solver ? meta->solver : "unknown";
+  const char *case_path = meta->case_path ? meta->case_path : "(unknown case)";
+  const char *title =
+      meta->title && meta->title[0] ? meta->title : "runout landslide runout simulation";
+  time_t now = time(NULL);
+  struct tm tm;
+  size_t len;
+  int rc;
+
+  if (now != (time_t)-1 && gmtime_r(&now, &tm))
+    strftime(stamp, sizeof stamp, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  len = strlen(stamp) + strlen(solver) + strlen(case_path) + 32;
+  if (!(history = malloc(len))) return ro_error(RO_ENOMEM, "%s: history attribute", f->nc_path);
+  snprintf(history, len, "%s runout: %s run of %s", stamp, solver, case_path);
+
+  if ((rc = out_put_text(f->ncid, NC_GLOBAL, "Conventions", "CF-1.8")) != NC_NOERR ||
+      (rc = out_put_text(f->ncid, NC_GLOBAL, "title", title)) != NC_NOERR ||
+      (rc = out_put_text(f->ncid, NC_GLOBAL, "history", history)) != NC_NOERR ||
+      (rc = out_put_text(f->ncid, NC_GLOBAL, "source", ro_version_string())) != NC_NOERR ||
+      (rc = out_put_text(f->ncid, NC_GLOBAL, "solver", solver)) != NC_NOERR ||
+      (rc = out_put_text(f->ncid, NC_GLOBAL, "runout_case",
+                         meta->case_text ? meta->case_text : "")) != NC_NOERR ||
+      (rc = out_put_text(f->ncid, NC_GLOBAL, "terrain_source", t->source)) != NC_NOERR) {
+    free(history);
+    return out_nc_error(f->nc_path, rc, "global attributes");
+  }
+  free(history);
+  return RO_OK;
+}
+
+/* x, y, elevation (walls as fill). */
+static ro_status out_write_static(output_file *f, const terrain *t)
+{
+  const ro_grid *g = &f->grid;
+  size_t start[2] = {0, 0}, count[2] = {(size_t)g->ny, (size_t)g->nx};
+  int rc;
+
+  for (ptrdiff_t i = 0; i < g->nx; i++) f->work[i] = ro_grid_xc(g, i);
+  if ((rc = nc_put_vara_double(f->ncid, f->var_x, start, &count[1], f->work)) != NC_NOERR)
+    return out_nc_error(f->nc_path, rc, "writing x");
+  for (ptrdiff_t j = 0; j < g->ny; j++) f->work[j] = ro_grid_yc(g, j);
+  if ((rc = nc_put_vara_double(f->ncid, f->var_y, start, count, f->work)) != NC_NOERR)
+    return out_nc_error(f->nc_path, rc, "writing y");
+  for (ptrdiff_t k = 0; k < f->n; k++) f->work[k] = f->wall[k] ? OUTPUT_FILL : t->z[k];
+  if ((rc = nc_put_vara_double(f->ncid, f->var_elevation, start, count, f->work)) != NC_NOERR)
+    return out_nc_error(f->nc_path, rc, "writing elevation");
+  return RO_OK;
+}
+
+/* ---- public: open ---- */
+
+ro_status output_open(output_file **out, const char *nc_path, const char *csv_path,
+                      const terrain *t, const output_meta *meta)
+{
+  output_file *f;
+  ro_status s;
+  int rc, nc_created = 0;
+
+  if (!out) return ro_error(RO_EINPUT, "output_open: no result pointer");
+  *out = NULL;
+  if (!nc_path || !nc_path[0] || !csv_path || !csv_path[0])
+    return ro_error(RO_EINPUT, "output_open: missing output path");
+  if (!t || !meta || !t->z || !t->kind)
+    return ro_error(RO_EINPUT, "%s: no terrain or metadata", nc_path);
+  if (t->grid.nx <= 0 || t->grid.ny <= 0)
+    return ro_error(RO_EINPUT, "%s: empty grid (%td x %td cells)", nc_path, t->grid.nx, t->grid.ny);
+  if (meta->deflate < 0 || meta->deflate > 9)
+    return ro_error(RO_EINPUT, "%s: deflate level %d outside 0..9", nc_path, meta->deflate);
+  if (!isfinite(meta->rho) || meta->rho < 0)
+    return ro_error(RO_EINPUT, "%s: density %g for max_pressure is not a finite value >= 0",
+                    nc_path, meta->rho);
+  if (t->grid.nx > PTRDIFF_MAX / t->grid.ny ||
+      t->grid.nx * t->grid.ny > PTRDIFF_MAX / (ptrdiff_t)(5 * sizeof(double)))
+    return ro_error(RO_ENOMEM, "%s: grid of %td x %td cells is too large", nc_path, t->grid.nx,
+                    t->grid.ny);
+
+  if (!(f = calloc(1, sizeof *f))) return ro_error(RO_ENOMEM, "%s: output state", nc_path);
+  f->grid = t->grid;
+  f->n = ro_grid_size(&t->grid);
+  f->two_phase = meta->two_phase != 0;
+  f->rho = meta->rho;
+  f->var_crs = -1;
+  f->nc_path = out_strdup(nc_path);
+  f->csv_path = out_strdup(csv_path);
+  f->block = malloc(5 * (size_t)f->n * sizeof(double));
+  f->wall = malloc((size_t)f->n);
+  if (!f->nc_path || !f->csv_path || !f->block || !f->wall) {
+    out_free(f);
+    return ro_error(RO_ENOMEM, "%s: output workspaces for %td cells", nc_path,
+                    ro_grid_size(&t->grid));
+  }
+  f->max_depth = f->block;
+  f->max_speed = f->max_depth + f->n;
+  f->max_pressure = f->max_speed + f->n;
+  f->deposit = f->max_pressure + f->n;
+  f->work = f->deposit + f->n;
+  for (ptrdiff_t k = 0; k < f->n; k++) {
+    int w = t->kind[k] == TERRAIN_WALL;
+    f->wall[k] = (unsigned char)w;
+    f->n_wall += w;
+    f->max_depth[k] = f->max_speed[k] = f->max_pressure[k] = w ? OUTPUT_FILL : 0.0;
+    f->deposit[k] = OUTPUT_FILL;
+  }
+
+  if ((rc = nc_create(nc_path, NC_NETCDF4 | NC_CLOBBER, &f->ncid)) != NC_NOERR) {
+    s = out_create_error(nc_path, rc);
+    goto fail;
+  }
+  nc_created = 1;
+  if ((s = out_def_coords(f)) != RO_OK) goto fail;
+  if (t->crs_wkt && (s = out_def_crs(f, t->crs_wkt)) != RO_OK) goto fail;
+  if ((s = out_def_data(f, meta->deflate)) != RO_OK) goto fail;
+  if ((s = out_def_globals(f, t, meta)) != RO_OK) goto fail;
+  if ((rc = nc_enddef(f->ncid)) != NC_NOERR) {
+    s = out_nc_error(nc_path, rc, "ending define mode");
+    goto fail;
+  }
+  if ((s = out_write_static(f, t)) != RO_OK) goto fail;
+  if ((rc = nc_sync(f->ncid)) != NC_NOERR) {
+    s = out_nc_error(nc_path, rc, "sync");
+    goto fail;
+  }
+
+  if (!(f->csv = fopen(csv_path, "w"))) {
+    s = ro_error(RO_EIO, "%s: cannot create: %s", csv_path, strerror(errno));
+    goto fail;
+  }
+  if (fputs(OUTPUT_CSV_HEADER, f->csv) == EOF || fflush(f->csv) != 0) {
+    s = ro_error(RO_EIO, "%s: writing the header: %s", csv_path, strerror(errno));
+    goto fail;
+  }
+  *out = f;
+  return RO_OK;
+
+fail:
+  if (f->csv) {
+    fclose(f->csv);
+    remove(csv_path);
+  }
+  if (nc_created) {
+    nc_abort(f->ncid);
+    remove(nc_path);
+  }
+  out_free(f);
+  return s;
+}
+
+/* ---- frames ---- */
+
+static void out_update_maxima(output_file *f, const double *h, const double *vx, const double *vy)
+{
+  double *restrict md = f->max_depth, *restrict ms = f->max_speed, *restrict mp = f->max_pressure;
+  const unsigned char *restrict wall = f->wall;
+  const double rho = f->rho;
+  const ptrdiff_t n = f->n;
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static) if (n > 65536)
+#endif
+  for (ptrdiff_t k = 0; k < n; k++) {
+    double u, p;
+    if (wall[k]) continue;
+    u = hypot(vx ? vx[k] : 0.0, vy ? vy[k] : 0.0);
+    p = rho * u * u;
+    if (h[k] > md[k]) md[k] = h[k];
+    if (u > ms[k]) ms[k] = u;
+    if (p > mp[k]) mp[k] = p;
+  }
+  f->have_maxima = 1;
+}
+
+void output_track_maxima(output_file *f, const output_frame *fr)
+{
+  if (!f || !fr || !fr->depth) return;
+  out_update_maxima(f, fr->depth, fr->velocity_x, fr->velocity_y);
+}
+
+static ro_status out_write_maps(output_file *f, int with_deposit)
+{
+  size_t start[2] = {0, 0}, count[2] = {(size_t)f->grid.ny, (size_t)f->grid.nx};
+  const double *maps[4] = {f->max_depth, f->max_speed, f->max_pressure, f->deposit};
+  const int vars[4] = {OV_MAX_DEPTH, OV_MAX_SPEED, OV_MAX_PRESSURE, OV_DEPOSIT};
+  int nmaps = with_deposit ? 4 : 3, rc;
+  for (int m = 0; m < nmaps; m++)
+    if ((rc = nc_put_vara_double(f->ncid, f->var[vars[m]], start, count, maps[m])) != NC_NOERR)
+      return out_nc_error(f->nc_path, rc, "writing %s", out_vars[vars[m]].name);
+  return RO_OK;
+}
+
+/* The array to write for field v of this frame: the solver's own when there are no walls,
+ * otherwise f->work with walls masked; all fill when the frame does not provide the field. */
+static const double *out_field_values(output_file *f, const output_frame *fr, int v)
+{
+  const double *src;
+  if (v == OV_SPEED) {
+    for (ptrdiff_t k = 0; k < f->n; k++)
+      f->work[k] = f->wall[k] ? OUTPUT_FILL : hypot(fr->velocity_x[k], fr->velocity_y[k]);
+    return f->work;
+  }
+  src = out_frame_field(fr, v);
+  if (!src) {
+    for (ptrdiff_t k = 0; k < f->n; k++) f->work[k] = OUTPUT_FILL;
+    return f->work;
+  }
+  if (f->n_wall == 0) return src;
+  for (ptrdiff_t k = 0; k < f->n; k++) f->work[k] = f->wall[k] ? OUTPUT_FILL : src[k];
+  return f->work;
+}
+
+ro_status output_write(output_file *f, double t, const output_frame *fr, const output_diag *d)
+{
+  size_t start[3] = {0, 0, 0}, count[3] = {1, 0, 0};
+  double diag[OV_N_DIAG];
+  ro_status s;
+  int rc;
+
+  if (!f) return ro_error(RO_EINPUT, "output_write: no output file");
+  if (!fr || !d || !fr->depth || !fr->velocity_x || !fr->velocity_y)
+    return ro_error(RO_EINPUT, "%s: frame without depth or velocity", f->nc_path);
+  start[0] = f->n_frames;
+  count[1] = (size_t)f->grid.ny;
+  count[2] = (size_t)f->grid.nx;
+
+  if ((rc = nc_put_vara_double(f->ncid, f->var_time, start, count, &t)) != NC_NOERR)
+    return out_nc_error(f->nc_path, rc, "writing time of frame %zu", f->n_frames);
+  for (int v = OV_FIRST_FIELD; v <= OV_LAST_FIELD; v++) {
+    if (f->var[v] < 0) continue;
+    if ((rc = nc_put_vara_double(f->ncid, f->var[v], start, count, out_field_values(f, fr, v))) !=
+        NC_NOERR)
+      return out_nc_error(f->nc_path, rc, "writing %s of frame %zu", out_vars[v].name, f->n_frames);
+  }
+
+  diag[OV_VOLUME - OV_FIRST_DIAG] = d->volume;
+  diag[OV_VOLUME_SOLID - OV_FIRST_DIAG] = d->volume_solid;
+  diag[OV_VOLUME_FLUID - OV_FIRST_DIAG] = d->volume_fluid;
+  diag[OV_MASS_ERROR - OV_FIRST_DIAG] = d->mass_error;
+  diag[OV_KINETIC_ENERGY - OV_FIRST_DIAG] = d->kinetic_energy;
+  diag[OV_FRONT_POSITION - OV_FIRST_DIAG] = d->front_position;
+  diag[OV_MEAN_SPEED - OV_FIRST_DIAG] = d->mean_speed;
+  for (int v = OV_FIRST_DIAG; v < OV_COUNT; v++)
+    if ((rc = nc_put_vara_double(f->ncid, f->var[v], start, count, &diag[v - OV_FIRST_DIAG])) !=
+        NC_NOERR)
+      return out_nc_error(f->nc_path, rc, "writing %s of frame %zu", out_vars[v].name, f->n_frames);
+
+  out_update_maxima(f, fr->depth, fr->velocity_x, fr->velocity_y);
+  for (ptrdiff_t k = 0; k < f->n; k++) f->deposit[k] = f->wall[k] ? OUTPUT_FILL : fr->depth[k];
+  if ((s = out_write_maps(f, 1)) != RO_OK) return s;
+  f->n_frames++;
+
+  if ((rc = nc_sync(f->ncid)) != NC_NOERR) return out_nc_error(f->nc_path, rc, "sync");
+
+  if (fprintf(f->csv, "%.10g", t) < 0) goto csv_fail;
+  for (int i = 0; i < OV_N_DIAG; i++)
+    if (fprintf(f->csv, ",%.10g", diag[i]) < 0) goto csv_fail;
+  if (fprintf(f->csv, ",%.10g\n", d->max_speed) < 0 || fflush(f->csv) != 0) goto csv_fail;
+  return RO_OK;
+
+csv_fail:
+  return ro_error(RO_EIO, "%s: writing a row: %s", f->csv_path, strerror(errno));
+}
+
+/* ---- close ---- */
+
+ro_status output_close(output_file *f)
+{
+  ro_status s = RO_OK;
+  int rc;
+  if (!f) return RO_OK;
+  if (f->have_maxima) s = out_write_maps(f, f->n_frames > 0);
+  if ((rc = nc_close(f->ncid)) != NC_NOERR && s == RO_OK) s = out_nc_error(f->nc_path, rc, "close");
+  if (f->csv && fclose(f->csv) != 0 && s == RO_OK)
+    s = ro_error(RO_EIO, "%s: close: %s", f->csv_path, strerror(errno));
+  out_free(f);
+  return s;
+}

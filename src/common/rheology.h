@@ -3,8 +3,8 @@
  * Each law gives the magnitude of the basal shear stress tau_b (Pa) opposing the motion, for a
  * slope-normal thickness h (m), a bed-tangent speed v (m/s) and a basal effective normal stress
  * sigma_eff (Pa; total normal stress minus basal pore pressure). The stress acts against the velocity.
- * rheo_implicit_speed() applies a law implicitly over a time step: it can bring a flow to rest in one
- * step and never reverses it. Seed equations are cited at each law (docs/model.md). */
+ * rheo_implicit_speed() applies a law over a time step, exactly or implicitly: it can bring a flow to
+ * rest in one step and never reverses it. Seed equations are cited at each law (docs/model.md). */
 #ifndef RUNOUT_RHEOLOGY_H
 #define RUNOUT_RHEOLOGY_H
 
@@ -26,10 +26,11 @@ double rheo_tau(const rheo_params *p, const rheo_point *s, double v);
 /* Yield part only (the stress at v -> 0+). */
 double rheo_tau_yield(const rheo_params *p, const rheo_point *s);
 
-/* Implicit update of the speed over dt: returns v_new >= 0 solving
- *     v_new = v_star - dt * tau(v_new) / m_area,      v_new = 0 if dt * tau_yield / m_area >= v_star,
- * where m_area (kg/m^2) is the mass per unit bed area the stress acts on (rho h).
- * v_new <= v_star always, so the flow is never reversed. */
+/* Speed after the basal stress alone has acted over dt on a mass m_area (kg/m^2, rho h) moving at
+ * v_star: the solution of m_area dv/dt = -tau(v) from v_star, exact for Coulomb, Voellmy, Manning,
+ * Newtonian and Perzyna with N = 1, and backward Euler (v = v_star - dt tau(v) / m_area) for
+ * Bingham and Perzyna with N != 1. Returns 0 <= v_new <= v_star: the stress can bring the flow to
+ * rest within the step and never reverses it; stable for any dt. */
 double rheo_implicit_speed(const rheo_params *p, const rheo_point *s, double v_star, double dt,
                            double m_area);
 

@@ -1,3 +1,46 @@
+/* fv.h -- finite-volume shallow-flow solver on the DEM grid.
+ *
+ * Cell-centred, unsplit 2-D; HLL fluxes on the hydrostatic reconstruction of Audusse et al. (2004)
+ * with MUSCL slopes and SSP-RK2 (Heun) in time; basal stress by implicit Strang splitting through
+ * src/common/rheology; static friction lock so that a mass held by friction stays exactly at rest.
+ * docs/numerics.md states the scheme. One-phase (mixture) in this version; the state is laid out per
+ * phase so that the two-phase system adds a second set of arrays. */
 #ifndef RUNOUT_FV_H
 #define RUNOUT_FV_H
+
+#include "output.h"
+#include "params.h"
+#include "release.h"
+#include "status.h"
+#include "terrain.h"
+
+typedef struct fv_solver fv_solver;
+
+/* Set up the solver for a case on a terrain with an initial release. */
+ro_status fv_create(fv_solver **out, const ro_case *c, const terrain *t, const release *r);
+void fv_free(fv_solver *s);
+
+/* Advance one time step: dt = min(CFL step, dt_max, dt_limit). On instability (NaN, negative depth
+ * runaway speed) returns RO_EUNSTABLE with a message giving time and position; the caller keeps
+ * the last good output and does not write the failed state. */
+ro_status fv_step(fv_solver *s, double dt_limit, double *dt_taken);
+
+/* Simulated time (s), number of steps taken. */
+double fv_time(const fv_solver *s);
+long fv_steps(const fv_solver *s);
+
+/* Fill a frame with the current fields (compact nx*ny arrays owned by the solver, valid until the
+ * next call). */
+void fv_frame(fv_solver *s, output_frame *fr);
+
+/* Diagnostics of the current state. */
+void fv_diag(const fv_solver *s, output_diag *d);
+
+/* Largest horizontal distance (m) from the highest release cell to a cell deeper than the front
+ * threshold: the runout length of the current state. */
+double fv_runout(const fv_solver *s);
+
+/* Mixture density (kg/m^3) used for energies and impact pressure. */
+double fv_density(const fv_solver *s);
+
 #endif
