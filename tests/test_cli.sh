@@ -1,2 +1,96 @@
 #!/bin/sh
-exit 0
+# test_cli.sh -- the runout command line: exit codes (0 ok, 2 bad input, 1 run failure), messages
+# that name file, line and key, nothing written on bad input, a small run that writes its output.
+set -u
+: "${RUNOUT:=./runout}"
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/runout-cli.XXXXXX")
+trap 'rm -rf "$tmp"' EXIT
+fails=0
+n=0
+
+expect() { # expect CODE DESCRIPTION -- command...
+  want=$1; what=$2; shift 3
+  n=$((n + 1))
+  "$@" >"$tmp/out" 2>"$tmp/err"
+  got=$?
+  if [ "$got" -ne "$want" ]; then
+    echo "FAIL: $what: exit $got, expected $want"; sed 's/^/  | /' "$tmp/err"; fails=$((fails + 1))
+  else
+    echo "ok: $what"
+  fi
+}
+contains() { # contains FILE TEXT DESCRIPTION
+  n=$((n + 1))
+  if grep -qF -- "$2" "$1"; then echo "ok: $3"; else echo "FAIL: $3: '$2' not in output"; sed 's/^/  | /' "$1"; fails=$((fails + 1)); fi
+}
+
+cat >"$tmp/good.ini" <<'INI'
+[terrain]
+type = plane_flat
+nx = 60
+ny = 20
+dx = 1
+slope_deg = 30
+slope_length = 30
+z0 = 30
+[release]
+type = box
+x_min = 2
+x_max = 10
+y_min = 5
+y_max = 15
+depth = 2
+[rheology]
+law = voellmy
+tan_phi = 0.3
+xi = 500
+[solver]
+t_end = 5
+[output]
+interval = 1
+INI
+
+expect 0 "--version" -- "$RUNOUT" --version
+contains "$tmp/out" "runout" "--version names the program"
+contains "$tmp/out" "netCDF" "--version lists the libraries"
+expect 0 "--help" -- "$RUNOUT" --help
+contains "$tmp/out" "usage: runout" "--help prints the usage"
+expect 2 "unknown argument" -- "$RUNOUT" frobnicate
+expect 2 "run without a case" -- "$RUNOUT" run
+expect 2 "bad --threads" -- "$RUNOUT" --threads 0 check "$tmp/good.ini"
+
+expect 0 "check a good case" -- "$RUNOUT" check "$tmp/good.ini"
+contains "$tmp/out" "(default)" "check marks defaulted keys"
+contains "$tmp/out" "tan_phi" "check prints the rheology"
+
+sed 's/^tan_phi = 0.3/tan_phi = -1/' "$tmp/good.ini" >"$tmp/range.ini"
+expect 2 "value out of range" -- "$RUNOUT" run "$tmp/range.ini" -o "$tmp/range.nc"
+contains "$tmp/err" "range.ini:18" "range error names file and line"
+contains "$tmp/err" "tan_phi" "range error names the key"
+n=$((n + 1)); if [ -e "$tmp/range.nc" ]; then echo "FAIL: bad input wrote a file"; fails=$((fails + 1)); else echo "ok: bad input writes nothing"; fi
+
+sed 's/^xi = 500/xii = 500/' "$tmp/good.ini" >"$tmp/key.ini"
+expect 2 "unknown key" -- "$RUNOUT" check "$tmp/key.ini"
+contains "$tmp/err" "did you mean" "unknown key gets a suggestion"
+
+expect 2 "missing case file" -- "$RUNOUT" run "$tmp/nonexistent.ini"
+
+printf '[solver]\nmethod = sph\n' | cat "$tmp/good.ini" - >"$tmp/sph.ini"
+expect 2 "a solver this version lacks" -- "$RUNOUT" run "$tmp/sph.ini" -o "$tmp/sph.nc"
+n=$((n + 1)); if [ -e "$tmp/sph.nc" ]; then echo "FAIL: unsupported case wrote a file"; fails=$((fails + 1)); else echo "ok: unsupported case writes nothing"; fi
+
+expect 0 "a small run" -- "$RUNOUT" -q --threads 2 run "$tmp/good.ini" -o "$tmp/good.nc"
+n=$((n + 1)); if [ -s "$tmp/good.nc" ] && [ -s "$tmp/good.csv" ]; then echo "ok: run wrote .nc and .csv"; else echo "FAIL: run output missing"; fails=$((fails + 1)); fi
+n=$((n + 1)); if [ "$(wc -l <"$tmp/good.csv")" -eq 7 ]; then echo "ok: CSV has a header and 6 snapshots"; else echo "FAIL: CSV rows"; cat "$tmp/good.csv"; fails=$((fails + 1)); fi
+if command -v ncdump >/dev/null 2>&1; then
+  ncdump -h "$tmp/good.nc" >"$tmp/hdr"
+  contains "$tmp/hdr" ':Conventions = "CF-1.8"' "output is CF-1.8"
+  contains "$tmp/hdr" "double max_depth(y, x)" "output has the maxima maps"
+  contains "$tmp/hdr" "runout_case" "output carries the case text"
+fi
+
+# a run on an output folder that does not exist fails cleanly with exit 1
+expect 1 "unwritable output" -- "$RUNOUT" -q run "$tmp/good.ini" -o "$tmp/no/such/dir/out.nc"
+
+echo "cli: $((n - fails)) passed, $fails failed"
+[ "$fails" -eq 0 ]

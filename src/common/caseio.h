@@ -2,7 +2,7 @@
  *
  * Errors are reported through ro_error() with one message that names the file, the line, the key,
  * the value and the allowed range, e.g.
- *   case.ini:12: [rheology] tan_phi = -1: out of range, allowed 0 <= tan_phi <= 20
+ *   case.ini:12: [rheology] tan_phi = -1: out of range; allowed 0 <= tan_phi <= 20
  *   case.ini:7: [solver] unknown key 'cfll' (did you mean 'cfl'?)
  * and return RO_EINPUT. Validation is complete before anything is written. */
 #ifndef RUNOUT_CASEIO_H

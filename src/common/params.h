@@ -127,7 +127,7 @@ typedef struct {
   limiter_kind limiter;
   int slope_correction;       /* 1: gravity projected on the bed (g cos^2 theta), see docs/model.md */
   int threads;                /* 0 = OpenMP default */
-  double stop_speed;          /* stop the run early when max speed < stop_speed after t_min_stop (0 = off) */
+  double stop_speed;          /* stop the run at a snapshot where the max speed < stop_speed (0 = off) */
 } solver_params;
 
 /* ---- [output] ---- */

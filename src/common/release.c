@@ -1,2 +1,199 @@
-/* release.c -- placeholder until the module lands. */
+/* release.c -- the initial mass on the terrain grid: box, ellipse, parabolic cap or a raster of
+ * depths (ESRI ASCII .asc or netCDF .nc on the DEM grid). See release.h and docs/terrain.md. */
+#define _POSIX_C_SOURCE 200809L
+
 #include "release.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#include "caseio.h"
+
+/* A raster matches the terrain grid when sizes agree within this fraction of the cell size. */
+#define RELEASE__GRID_RTOL 1e-6
+
+static const char *release_kind_name(release_kind k)
+{
+  switch (k) {
+  case RELEASE_BOX: return "box";
+  case RELEASE_ELLIPSE: return "ellipse";
+  case RELEASE_CAP: return "cap";
+  case RELEASE_RASTER: return "raster";
+  default: return "unknown";
+  }
+}
+
+/* caseio_resolve_path() (absolute paths unchanged, relative ones joined to the case folder), with
+ * an error instead of silent truncation when the joined path does not fit. */
+static ro_status resolve_case_path(const ro_case *c, const char *path, char *out, size_t n)
+{
+  if (strlen(c->dir) + 1 + strlen(path) >= n)
+    return ro_error(RO_EINPUT, "%s: [release] file '%s': path longer than %zu characters once joined "
+                    "to the case folder '%s'", c->path, path, n - 1, c->dir);
+  caseio_resolve_path(c, path, out, n);
+  return RO_OK;
+}
+
+static int has_extension(const char *path, const char *ext)
+{
+  const char *slash = strrchr(path, '/'), *dot = strrchr(path, '.');
+  return dot && (!slash || dot > slash) && strcasecmp(dot, ext) == 0;
+}
+
+static ro_status check_shape(const ro_case *c)
+{
+  const release_params *p = &c->release;
+  const char *name = release_kind_name(p->kind);
+  if (!(p->depth > 0.0) || !isfinite(p->depth))
+    return ro_error(RO_EINPUT, "%s: [release] depth = %g: a %s release needs a positive depth", c->path,
+                    p->depth, name);
+  if (p->kind == RELEASE_BOX) {
+    if (!(p->x_min < p->x_max) || !(p->y_min < p->y_max))
+      return ro_error(RO_EINPUT, "%s: [release] box x_min = %g, x_max = %g, y_min = %g, y_max = %g: "
+                      "needs x_min < x_max and y_min < y_max", c->path, p->x_min, p->x_max, p->y_min,
+                      p->y_max);
+  } else if (!(p->rx > 0.0) || !(p->ry > 0.0) || !isfinite(p->rx) || !isfinite(p->ry)) {
+    return ro_error(RO_EINPUT, "%s: [release] rx = %g, ry = %g: a %s release needs positive semi-axes",
+                    c->path, p->rx, p->ry, name);
+  }
+  return RO_OK;
+}
+
+static void fill_shape(release *r, const release_params *p, const ro_grid *g)
+{
+  for (ptrdiff_t j = 0; j < g->ny; j++) {
+    const double y = ro_grid_yc(g, j);
+    for (ptrdiff_t i = 0; i < g->nx; i++) {
+      const double x = ro_grid_xc(g, i);
+      double h = 0.0, q;
+      switch (p->kind) {
+      case RELEASE_BOX:
+        if (x >= p->x_min && x <= p->x_max && y >= p->y_min && y <= p->y_max) h = p->depth;
+        break;
+      case RELEASE_ELLIPSE:
+        q = ((x - p->xc) / p->rx) * ((x - p->xc) / p->rx) + ((y - p->yc) / p->ry) * ((y - p->yc) / p->ry);
+        if (q <= 1.0) h = p->depth;
+        break;
+      case RELEASE_CAP:
+        q = ((x - p->xc) / p->rx) * ((x - p->xc) / p->rx) + ((y - p->yc) / p->ry) * ((y - p->yc) / p->ry);
+        if (q < 1.0) h = p->depth * (1.0 - q);
+        break;
+      default: break;
+      }
+      r->depth[ro_grid_index(g, i, j)] = h;
+    }
+  }
+}
+
+static ro_status read_raster(release *r, const ro_case *c, const terrain *t)
+{
+  const ro_grid *g = &t->grid;
+  const double tol = RELEASE__GRID_RTOL * g->dx;
+  char path[RO_PATH_MAX];
+  terrain rt;
+  const ro_grid *rg;
+  ro_status st;
+
+  if (c->release.file[0] == '\0')
+    return ro_error(RO_EINPUT, "%s: [release] file: a raster release needs a file of depths", c->path);
+  st = resolve_case_path(c, c->release.file, path, sizeof path);
+  if (st != RO_OK) return st;
+  /* nodata cells come back as TERRAIN_OPEN and mean "no release here" */
+  if (has_extension(path, ".asc"))
+    st = terrain_read_esri(&rt, path, BOUNDARY_OPEN);
+  else if (has_extension(path, ".nc"))
+    st = terrain_read_netcdf(&rt, path, "", BOUNDARY_OPEN);
+  else
+    return ro_error(RO_EINPUT, "%s: [release] file '%s': unknown raster format: expected an ESRI ASCII "
+                    "grid (.asc) or a netCDF file (.nc)", c->path, path);
+  if (st != RO_OK) return st;
+
+  rg = &rt.grid;
+  if (rg->nx != g->nx || rg->ny != g->ny || fabs(rg->dx - g->dx) > tol || fabs(rg->dy - g->dy) > tol ||
+      fabs(rg->x0 - g->x0) > tol || fabs(rg->y0 - g->y0) > tol) {
+    st = ro_error(RO_EINPUT, "%s: [release] raster %s: grid of %td x %td cells of %.10g m with lower-left "
+                  "corner (%.10g, %.10g) does not match the terrain grid (%s) of %td x %td cells of "
+                  "%.10g m with lower-left corner (%.10g, %.10g) (allowed difference %g m)", c->path,
+                  path, rg->nx, rg->ny, rg->dx, rg->x0, rg->y0, t->source, g->nx, g->ny, g->dx, g->x0,
+                  g->y0, tol);
+    terrain_clean(&rt);
+    return st;
+  }
+  for (ptrdiff_t j = 0; j < g->ny; j++) {
+    for (ptrdiff_t i = 0; i < g->nx; i++) {
+      const ptrdiff_t k = ro_grid_index(g, i, j);
+      if (rt.kind[k] != TERRAIN_INSIDE) {
+        r->depth[k] = 0.0;
+      } else if (rt.z[k] < 0.0) {
+        st = ro_error(RO_EINPUT, "%s: [release] raster %s: negative depth %g at cell i = %td, j = %td "
+                      "(centre x = %.10g, y = %.10g; j counted from the south)", c->path, path,
+                      rt.z[k], i, j, ro_grid_xc(g, i), ro_grid_yc(g, j));
+        terrain_clean(&rt);
+        return st;
+      } else {
+        r->depth[k] = rt.z[k];
+      }
+    }
+  }
+  terrain_clean(&rt);
+  return RO_OK;
+}
+
+ro_status release_build(release *r, const ro_case *c, const terrain *t)
+{
+  const release_params *p = &c->release;
+  const ro_grid *g = &t->grid;
+  ptrdiff_t n;
+  double sum = 0.0;
+  ro_status st;
+
+  memset(r, 0, sizeof *r);
+  if (!t->z || !t->kind || g->nx < 1 || g->ny < 1)
+    return ro_error(RO_EINPUT, "%s: [release] needs a terrain grid, and the terrain is empty", c->path);
+  if (p->kind != RELEASE_BOX && p->kind != RELEASE_ELLIPSE && p->kind != RELEASE_CAP &&
+      p->kind != RELEASE_RASTER)
+    return ro_error(RO_EINPUT, "%s: [release] unknown release kind %d", c->path, (int)p->kind);
+  if (p->kind != RELEASE_RASTER) {
+    st = check_shape(c);
+    if (st != RO_OK) return st;
+  }
+  n = ro_grid_size(g);
+  r->depth = calloc((size_t)n, sizeof *r->depth);
+  if (!r->depth) return ro_error(RO_ENOMEM, "release depth of %td cells: out of memory", n);
+
+  if (p->kind == RELEASE_RASTER) {
+    st = read_raster(r, c, t);
+    if (st != RO_OK) {
+      release_clean(r);
+      return st;
+    }
+  } else {
+    fill_shape(r, p, g);
+  }
+
+  for (ptrdiff_t k = 0; k < n; k++) {
+    if (t->kind[k] == TERRAIN_WALL) r->depth[k] = 0.0;
+    sum += r->depth[k];
+  }
+  r->volume = sum * g->dx * g->dy;
+  if (!(r->volume > 0.0)) {
+    release_clean(r);
+    return ro_error(RO_EINPUT, "%s: [release] the %s release is empty (volume 0): no cell centre of the "
+                    "terrain grid (%td x %td cells from (%g, %g) to (%g, %g)) outside walls receives "
+                    "any depth", c->path, release_kind_name(p->kind), g->nx, g->ny, g->x0, g->y0,
+                    g->x0 + (double)g->nx * g->dx, g->y0 + (double)g->ny * g->dy);
+  }
+  r->porosity = p->porosity;
+  r->pore_pressure = p->pore_pressure;
+  return RO_OK;
+}
+
+void release_clean(release *r)
+{
+  if (!r) return;
+  free(r->depth);
+  memset(r, 0, sizeof *r);
+}
