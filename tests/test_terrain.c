@@ -448,7 +448,10 @@ static void t_build_esri_relative(void **state)
 #define DEM_FILL (-9999.0)
 static const char nc_wkt[] = "PROJCS[\"WGS 84 / UTM zone 32N\",GEOGCS[\"WGS 84\"],UNIT[\"metre\",1]]";
 
-static double nc_z(ptrdiff_t i, ptrdiff_t j) { return 300.0 + 7.0 * (double)i + 0.5 * (double)j + 0.125 * (double)(i * j); }
+static double nc_z(ptrdiff_t i, ptrdiff_t j)
+{
+  return 300.0 + 7.0 * (double)i + 0.5 * (double)j + 0.125 * (double)(i * j);
+}
 static double nc_xc(ptrdiff_t i) { return 1000.0 + 0.5 * DEM_D + DEM_D * (double)i; }
 static double nc_yc(ptrdiff_t j) { return 5000.0 + 0.5 * DEM_D + DEM_D * (double)j; }
 
@@ -466,7 +469,7 @@ static void write_nc_dem(const char *path, int ydec, int format, double xjitter)
   NC_OK(nc_def_dim(ncid, "y", DEM_NY, &dims[0]));
   NC_OK(nc_def_dim(ncid, "x", DEM_NX, &dims[1]));
   NC_OK(nc_def_var(ncid, "crs", NC_INT, 0, NULL, &vcrs));
-  NC_OK(nc_put_att_text(ncid, vcrs, "grid_mapping_name", strlen("transverse_mercator"), "transverse_mercator"));
+  NC_OK(nc_put_att_text(ncid, vcrs, "grid_mapping_name", 19, "transverse_mercator"));
   NC_OK(nc_put_att_text(ncid, vcrs, "crs_wkt", strlen(nc_wkt), nc_wkt));
   NC_OK(nc_def_var(ncid, "y", NC_DOUBLE, 1, &dims[0], &vy));
   NC_OK(nc_def_var(ncid, "x", NC_DOUBLE, 1, &dims[1], &vx));

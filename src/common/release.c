@@ -175,7 +175,7 @@ ro_status release_build(release *r, const ro_case *c, const terrain *t)
   }
 
   for (ptrdiff_t k = 0; k < n; k++) {
-    if (t->kind[k] == TERRAIN_WALL) r->depth[k] = 0.0;
+    if (t->kind[k] != TERRAIN_INSIDE) r->depth[k] = 0.0; /* walls and open (outflow) cells hold no mass */
     sum += r->depth[k];
   }
   r->volume = sum * g->dx * g->dy;
