@@ -175,6 +175,7 @@ static void t_cap_profile(void **state)
   case_free(c);
 }
 
+/* walls and open (outflow) cells are outside the flow domain: no release there */
 static void t_walls_zero(void **state)
 {
   ro_case *c = case_new(RELEASE_BOX);
@@ -189,9 +190,9 @@ static void t_walls_zero(void **state)
   assert_int_equal(release_build(&r, c, &t), RO_OK);
   assert_close(dat(&r, &t, 2, 0), 0.0, 0, 0);
   assert_close(dat(&r, &t, 3, 2), 0.0, 0, 0);
-  assert_close(dat(&r, &t, 5, 3), 1.5, 0, 0);
+  assert_close(dat(&r, &t, 5, 3), 0.0, 0, 0);
   assert_close(dat(&r, &t, 4, 2), 1.5, 0, 0);
-  assert_close(r.volume, (24.0 - 7.0) * 4.0 * 1.5, 1e-15, 0);
+  assert_close(r.volume, (24.0 - 8.0) * 4.0 * 1.5, 1e-15, 0);
   release_clean(&r);
   terrain_clean(&t);
   case_free(c);
