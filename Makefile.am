@@ -18,6 +18,9 @@ src_librunout_la_SOURCES = \
 	src/common/output.c src/common/output.h \
 	src/common/rheology.c src/common/rheology.h \
 	src/common/exact.c src/common/exact.h \
+	src/common/drag.c src/common/drag.h \
+	src/common/consol.c src/common/consol.h \
+	src/common/erosion.c src/common/erosion.h \
 	src/common/version.c src/common/version.h \
 	src/fv/fv.c src/fv/fv.h \
 	src/run.c src/run.h
@@ -33,7 +36,7 @@ TEST_CPPFLAGS = $(AM_CPPFLAGS) $(CMOCKA_CFLAGS) -I$(top_srcdir)/tests \
 TEST_LIBS = src/librunout.la $(CMOCKA_LIBS) $(RO_LIBS)
 
 check_PROGRAMS = tests/test_caseio tests/test_terrain tests/test_release tests/test_output \
-	tests/test_rheology tests/test_fv
+	tests/test_rheology tests/test_fv tests/test_drag tests/test_consol tests/test_erosion
 tests_test_caseio_SOURCES = tests/test_caseio.c tests/testutil.h
 tests_test_caseio_CPPFLAGS = $(TEST_CPPFLAGS)
 tests_test_caseio_LDADD = $(TEST_LIBS)
@@ -52,6 +55,16 @@ tests_test_rheology_LDADD = $(TEST_LIBS)
 tests_test_fv_SOURCES = tests/test_fv.c tests/testutil.h
 tests_test_fv_CPPFLAGS = $(TEST_CPPFLAGS)
 tests_test_fv_LDADD = $(TEST_LIBS)
+
+tests_test_drag_SOURCES = tests/test_drag.c tests/testutil.h
+tests_test_drag_CPPFLAGS = $(TEST_CPPFLAGS)
+tests_test_drag_LDADD = $(TEST_LIBS)
+tests_test_consol_SOURCES = tests/test_consol.c tests/testutil.h
+tests_test_consol_CPPFLAGS = $(TEST_CPPFLAGS)
+tests_test_consol_LDADD = $(TEST_LIBS)
+tests_test_erosion_SOURCES = tests/test_erosion.c tests/testutil.h
+tests_test_erosion_CPPFLAGS = $(TEST_CPPFLAGS)
+tests_test_erosion_LDADD = $(TEST_LIBS)
 
 TESTS = $(check_PROGRAMS) tests/test_cli.sh
 AM_TESTS_ENVIRONMENT = RUNOUT='$(abs_top_builddir)/runout$(EXEEXT)'; export RUNOUT; \

@@ -28,7 +28,8 @@ static void usage(FILE *out)
         "  runout check CASE.ini  validate a case and print every resolved parameter\n"
         "\n"
         "options:\n"
-        "  --threads N   number of OpenMP threads (results do not depend on it)\n"
+        "  --threads N   number of OpenMP threads, overrides [solver] threads (results do not\n"
+        "                depend on it)\n"
         "  -q            quiet: no progress line or summary\n"
         "  --version     version, configure flags and library versions\n"
         "  --help        this text\n"
@@ -114,6 +115,9 @@ int main(int argc, char **argv)
   ro_status st = cmd ? caseio_load_file(&c, case_path)
                      : caseio_load_string(&c, caseio_default_case, "<default>");
   if (st != RO_OK) return fail(st);
+#ifdef _OPENMP
+  if (threads == 0 && c.solver.threads > 0) omp_set_num_threads((int)c.solver.threads);
+#endif
   if (cmd && !strcmp(cmd, "check")) {
     caseio_print(&c, stdout);
     caseio_clean(&c);

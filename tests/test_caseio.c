@@ -14,7 +14,7 @@
 #include "caseio.h"
 #include "status.h"
 
-#define N_KEYS 72 /* keys in the table of caseio.c and in docs/case-file.md */
+#define N_KEYS 78 /* keys in the table of caseio.c and in docs/case-file.md */
 
 /* ---- helpers ---- */
 
@@ -249,6 +249,12 @@ static void t_defaults(void **state)
   assert_close(c.drag.conductivity, 1e-3, 0, 0);
   assert_close(c.drag.v_t, 1e-3, 0, 0);
   assert_close(c.drag.m, 1, 0, 0);
+  assert_int_equal(c.drag.form, DRAG_FORM_SEED001);
+  assert_close(c.consolidation.e_m, 0, 0, 0);
+  assert_close(c.consolidation.rtol, 1e-6, 0, 0);
+  assert_close(c.consolidation.atol, 1e-3, 0, 0);
+  assert_string_equal(c.screens.file, "");
+  assert_string_equal(c.screens.rectangles, "");
 
   assert_int_equal(c.consolidation.model, CONSOL_NONE);
   assert_int_equal(c.consolidation.integrator, CONSOL_CVODE);
@@ -361,6 +367,7 @@ static const char full_case[] =
     "conductivity = 1e-4\n"
     "v_t = 0.02\n"
     "m = 2.5\n"
+    "form = seed000\n"
     "\n"
     "[consolidation]\n"
     "model = fd\n"
@@ -368,12 +375,19 @@ static const char full_case[] =
     "cv = 0.001\n"
     "k_v = 1e7\n"
     "nz = 41\n"
+    "e_m = 5e6\n"
+    "rtol = 1e-8\n"
+    "atol = 0.01\n"
     "\n"
     "[erosion]\n"
     "law = hungr\n"
     "e_s = 0.005\n"
     "max_depth = 2\n"
     "bed_porosity = 0.3\n"
+    "\n"
+    "[screens]\n"
+    "file = screens.asc\n"
+    "rectangles = 1 2 3 4; 5 6 7 8\n"
     "\n"
     "[solver]\n"
     "method = sph\n"
@@ -455,6 +469,12 @@ static void t_full_case(void **state)
   assert_close(c.drag.conductivity, 1e-4, 0, 0);
   assert_close(c.drag.v_t, 0.02, 0, 0);
   assert_close(c.drag.m, 2.5, 0, 0);
+  assert_int_equal(c.drag.form, DRAG_FORM_SEED000);
+  assert_close(c.consolidation.e_m, 5e6, 0, 0);
+  assert_close(c.consolidation.rtol, 1e-8, 0, 0);
+  assert_close(c.consolidation.atol, 0.01, 0, 0);
+  assert_string_equal(c.screens.file, "screens.asc");
+  assert_string_equal(c.screens.rectangles, "1 2 3 4; 5 6 7 8");
 
   assert_int_equal(c.consolidation.model, CONSOL_FD);
   assert_int_equal(c.consolidation.integrator, CONSOL_FTCS);
@@ -754,12 +774,12 @@ static void t_error_keys(void **state)
   /* nothing close: the keys of the section */
   EXPECT_MESSAGE("[drag]\nfoobarbaz = 1\n",
                  "case.ini:2: [drag] unknown key 'foobarbaz'; keys of [drag]: law, conductivity, "
-                 "v_t, m");
+                 "v_t, m, form");
   /* unknown sections, even empty ones */
   EXPECT_MESSAGE("[terrain]\nnx = 10\n[solvr]\n", "case.ini:3: unknown section [solvr] (did you mean [solver]?)");
   EXPECT_MESSAGE("[numerics]\n",
                  "case.ini:1: unknown section [numerics]; sections: terrain, release, material, "
-                 "rheology, drag, consolidation, erosion, solver, output");
+                 "rheology, drag, consolidation, erosion, screens, solver, output");
   /* duplicates, also across repeated section headers */
   EXPECT_MESSAGE("[solver]\ncfl = 0.4\n[output]\nfile = a.nc\n[solver]\ncfl = 0.5\n",
                  "case.ini:6: [solver] cfl = 0.5: duplicate key (first set on line 2)");
@@ -823,6 +843,8 @@ static void t_error_first_only(void **state)
 
 static void t_error_validate(void **state)
 {
+  EXPECT_ERROR("[consolidation]\nmodel = cosine\n[screens]\nrectangles = 0 10 0 10\n", RO_EINPUT,
+                 "case.ini:4: [screens] with [consolidation] model = cosine", "use model = fd");
   (void)state;
   EXPECT_MESSAGE("[release]\ntype = box\nx_min = 30\nx_max = 20\n",
                  "case.ini:4: [release] x_min = 30, x_max = 20: empty box; x_min < x_max "

@@ -138,6 +138,8 @@ static void t_drained_effective_friction(void **state)
   /* liquefied: no friction; half the excess: half the friction */
   assert_close(rheo_sigma_eff(rs, rw, n, G, h, 1.0), 0.0, 0.0, 0.0);
   assert_close(rheo_sigma_eff(rs, rw, n, G, h, 0.5), 0.5 * s.sigma_eff, 1e-14, 0.0);
+  /* over a drainage screen the total pore pressure is zero: the full weight, tan_eff = tan_phi */
+  assert_close(rheo_sigma_eff_screen(rs, rw, n, G, h), rho * G * h, 1e-14, 0.0);
   /* dry material (rho_w = 0): full weight of the grains */
   assert_close(rheo_sigma_eff(rs, 0.0, n, G, h, 0.0), (1 - n) * rs * G * h, 1e-14, 0.0);
 }

@@ -841,6 +841,95 @@ static void t_cell_gradient(void **state)
   terrain_clean(&t);
 }
 
+/* ---- drainage screens ([screens]) ---- */
+
+static void screens_case(ro_case *c, const char *screens)
+{
+  char text[1024];
+  snprintf(text, sizeof text,
+           "[terrain]\ntype = plane\nnx = 20\nny = 10\ndx = 2\nx0 = 0\ny0 = 0\n[screens]\n%s\n", screens);
+  assert_int_equal(caseio_load_string(c, text, "screens.ini"), RO_OK);
+}
+
+static void t_screens_rectangles(void **state)
+{
+  (void)state;
+  ro_case c;
+  terrain t;
+  /* two rectangles: centres x = 1, 3, ...; the first covers i = 2..4 (x 5..9), j = 1..2 (y 3..5) */
+  screens_case(&c, "rectangles = 4.5 9.5 2.5 5.5; 30 40 0 20;");
+  assert_int_equal(terrain_build(&t, &c), RO_OK);
+  assert_non_null(t.screen);
+  long count = 0;
+  for (ptrdiff_t j = 0; j < 10; j++)
+    for (ptrdiff_t i = 0; i < 20; i++) {
+      int want = (i >= 2 && i <= 4 && j >= 1 && j <= 2) || (i >= 15 && i <= 19);
+      assert_int_equal(t.screen[j * 20 + i], want);
+      count += t.screen[j * 20 + i];
+    }
+  assert_int_equal(count, 3 * 2 + 5 * 10);
+  terrain_clean(&t);
+  caseio_clean(&c);
+
+  /* no screens: no mask */
+  screens_case(&c, "");
+  assert_int_equal(terrain_build(&t, &c), RO_OK);
+  assert_null(t.screen);
+  terrain_clean(&t);
+  caseio_clean(&c);
+}
+
+static void t_screens_raster(void **state)
+{
+  (void)state;
+  char dir[] = "/tmp/runout-test-screens-XXXXXX", path[256];
+  assert_non_null(mkdtemp(dir));
+  snprintf(path, sizeof path, "%s/mask.asc", dir);
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fprintf(f, "ncols 20\nnrows 10\nxllcorner 0\nyllcorner 0\ncellsize 2\nNODATA_value -9999\n");
+  for (int r = 0; r < 10; r++) { /* rows north to south: row r is j = 9 - r */
+    for (int i = 0; i < 20; i++) fprintf(f, "%d ", (r == 0 && i == 7) ? 1 : (r == 9 && i == 0) ? -9999 : 0);
+    fputc('\n', f);
+  }
+  fclose(f);
+  ro_case c;
+  terrain t;
+  char line[300];
+  snprintf(line, sizeof line, "file = %s", path);
+  screens_case(&c, line);
+  assert_int_equal(terrain_build(&t, &c), RO_OK);
+  for (ptrdiff_t k = 0; k < 200; k++) assert_int_equal(t.screen[k], k == 9 * 20 + 7);
+  terrain_clean(&t);
+  caseio_clean(&c);
+  remove(path);
+  rmdir(dir);
+}
+
+static void t_screens_errors(void **state)
+{
+  (void)state;
+  static const struct { const char *text, *expect; } bad[] = {
+      {"rectangles = 1 2 3", "needs four numbers"},
+      {"rectangles = 1 2 3 4 5", "needs four numbers"},
+      {"rectangles = 1 2 3 x", "needs four numbers"},
+      {"rectangles = 5 1 0 4", "needs x_min < x_max"},
+      {"rectangles = 100 200 0 4", "covers no cell"},
+      {"file = nonexistent_mask.asc", "nonexistent_mask.asc"},
+  };
+  for (size_t q = 0; q < sizeof bad / sizeof bad[0]; q++) {
+    ro_case c;
+    terrain t;
+    screens_case(&c, bad[q].text);
+    assert_int_equal(terrain_build(&t, &c), RO_EINPUT);
+    if (!strstr(ro_last_error(), bad[q].expect)) print_error("message: %s\n", ro_last_error());
+    assert_non_null(strstr(ro_last_error(), bad[q].expect));
+    if (strncmp(bad[q].text, "file", 4) != 0) /* a missing file is reported with its path */
+      assert_non_null(strstr(ro_last_error(), "[screens]"));
+    caseio_clean(&c);
+  }
+}
+
 int main(void)
 {
   const struct CMUnitTest tests[] = {
@@ -884,6 +973,9 @@ int main(void)
     cmocka_unit_test(t_sample_bowl_curvature),
     cmocka_unit_test(t_sample_quadratic_curvature),
     cmocka_unit_test(t_cell_gradient),
+    cmocka_unit_test(t_screens_rectangles),
+    cmocka_unit_test(t_screens_raster),
+    cmocka_unit_test(t_screens_errors),
   };
   return cmocka_run_group_tests(tests, group_setup, group_teardown);
 }

@@ -46,6 +46,7 @@ enum { R_NONE = 0, R_MIN = 1, R_MIN_OPEN = 2, R_MAX = 4, R_MAX_OPEN = 8 };
 #define R_CLOSED (R_MIN | R_MAX)                 /* min <= v <= max */
 #define R_LEFT_OPEN (R_MIN | R_MIN_OPEN | R_MAX) /* min <  v <= max */
 #define R_POSITIVE (R_MIN | R_MIN_OPEN)          /* v > min */
+#define R_OPEN (R_MIN | R_MIN_OPEN | R_MAX | R_MAX_OPEN) /* min < v < max */
 
 typedef struct {
   const char *name;
@@ -121,6 +122,11 @@ static const enum_name drag_names[] = {
     {"darcy", DRAG_DARCY, "Darcy (conductivity)"},
     {"anderson", DRAG_ANDERSON, "Anderson-Jackson (v_t, m)"},
     {"kozeny_carman", DRAG_KOZENY, "Kozeny-Carman (conductivity)"},
+    {NULL, 0, NULL}};
+
+static const enum_name drag_form_names[] = {
+    {"seed001", DRAG_FORM_SEED001, "C = n^2 / k_w (seed 001, Darcy-consistent)"},
+    {"seed000", DRAG_FORM_SEED000, "C = n / k_w (seed 000, Anderson's C_d)"},
     {NULL, 0, NULL}};
 
 static const enum_name consol_names[] = {
@@ -240,6 +246,8 @@ static const key_info keys[] = {
     DBL("drag", "v_t", drag.v_t, "m/s", 1e-3, R_CLOSED, 1e-9, 10,
         "terminal velocity of the grains (anderson)"),
     DBL("drag", "m", drag.m, "", 1, R_CLOSED, 0, 10, "Anderson-Jackson exponent (anderson)"),
+    ENUM("drag", "form", drag.form, DRAG_FORM_SEED001, drag_form_names,
+         "drag coefficient multiplying v_w - v_s"),
 
     /* [consolidation] */
     ENUM("consolidation", "model", consolidation.model, CONSOL_NONE, consol_names,
@@ -250,8 +258,14 @@ static const key_info keys[] = {
         "consolidation coefficient; 0 = from k_v and the drag law"),
     DBL("consolidation", "k_v", consolidation.k_v, "Pa", 8e8, R_LEFT_OPEN, 0, 1e12,
         "stiffness of the mixture"),
+    DBL("consolidation", "e_m", consolidation.e_m, "Pa", 0, R_CLOSED, 0, 1e12,
+        "oedometric modulus of the porosity-change source; 0 = none"),
     INT("consolidation", "nz", consolidation.nz, 21, R_CLOSED, 3, 10000,
         "points per fd column"),
+    DBL("consolidation", "rtol", consolidation.rtol, "", 1e-6, R_OPEN, 0, 1,
+        "relative tolerance of CVODE"),
+    DBL("consolidation", "atol", consolidation.atol, "Pa", 1e-3, R_LEFT_OPEN, 0, 1e6,
+        "absolute tolerance of CVODE"),
 
     /* [erosion] */
     ENUM("erosion", "law", erosion.law, EROSION_NONE, erosion_names, "bed erosion law"),
@@ -260,6 +274,12 @@ static const key_info keys[] = {
         "largest erodible depth"),
     DBL("erosion", "bed_porosity", erosion.bed_porosity, "", 0.4, R_CLOSED, 0, 0.99,
         "porosity of the eroded bed"),
+
+    /* [screens] */
+    STR("screens", "file", screens.file, "",
+        "raster mask of drainage screens (nonzero = screen), on the DEM grid"),
+    STR("screens", "rectangles", screens.rectangles, "",
+        "screens as rectangles 'x_min x_max y_min y_max', separated by ';'"),
 
     /* [solver] */
     ENUM("solver", "method", solver.method, SOLVER_FV, solver_names, "numerical method"),
@@ -296,7 +316,7 @@ static const key_info keys[] = {
 
 /* The sections, in the order of the table. */
 static const char *const sections[] = {"terrain", "release", "material", "rheology", "drag",
-                                       "consolidation", "erosion", "solver", "output"};
+                                       "consolidation", "erosion", "screens", "solver", "output"};
 #define N_SECTIONS (sizeof sections / sizeof sections[0])
 
 /* ------------------------------------------------------------------------------------------------
@@ -1306,6 +1326,16 @@ ro_status caseio_validate(const ro_case *c)
     return vfail(c, RO_EINPUT, line_of(c, "release", "type"),
                  "[release] type = raster needs a depth raster: set [release] file");
   }
+  /* A drained base cannot be represented by the single cosine mode, whose shape has zero gradient at
+   * the base: draining the base would dissipate the whole profile (seed 001, screens section). */
+  int screens = c->screens.file[0] || strspn(c->screens.rectangles, " \t;") != strlen(c->screens.rectangles);
+  if (screens && c->consolidation.model == CONSOL_COSINE)
+    return vfail(c, RO_EINPUT, max_line(line_of(c, "consolidation", "model"),
+                                        max_line(line_of(c, "screens", "file"),
+                                                 line_of(c, "screens", "rectangles"))),
+                 "[screens] with [consolidation] model = cosine: the single cosine mode cannot "
+                 "represent a drained base (its shape has zero gradient there, so draining it removes "
+                 "the pore pressure of the whole depth); use model = fd");
   return RO_OK;
 }
 

@@ -85,8 +85,11 @@ typedef struct {
 
 /* ---- [drag] ---- */
 typedef enum { DRAG_NONE, DRAG_DARCY, DRAG_ANDERSON, DRAG_KOZENY } drag_kind;
+/* Which drag coefficient multiplies (v_w - v_s): seed 001 C = n^2 / k_w (default), seed 000 C = n / k_w. */
+typedef enum { DRAG_FORM_SEED001, DRAG_FORM_SEED000 } drag_form;
 typedef struct {
   drag_kind law;
+  drag_form form;
   double conductivity;        /* hydraulic conductivity k_w-bar (m/s), Darcy / Kozeny-Carman */
   double v_t;                 /* Anderson-Jackson terminal velocity V_T (m/s) */
   double m;                   /* Anderson-Jackson exponent m (-) */
@@ -100,7 +103,9 @@ typedef struct {
   consol_integrator integrator;
   double cv;                  /* consolidation coefficient (m^2/s); 0 = from k_v and the drag law */
   double k_v;                 /* mixture stiffness (Pa) */
+  double e_m;                 /* oedometric modulus E_m of the porosity source (Pa); 0 = none */
   long nz;                    /* FD points per column */
+  double rtol, atol;          /* CVODE tolerances (-, Pa) */
 } consol_params;
 
 /* ---- [erosion] ---- */
@@ -111,6 +116,12 @@ typedef struct {
   double max_depth;           /* maximum erodible depth (m) */
   double bed_porosity;        /* porosity of the eroded bed (-) */
 } erosion_params;
+
+/* ---- [screens] ---- */
+typedef struct {
+  char file[RO_PATH_MAX];     /* raster mask (ESRI ASCII or netCDF on the DEM grid): nonzero = screen */
+  char rectangles[1024];      /* "x_min x_max y_min y_max; ..." (m) */
+} screen_params;
 
 /* ---- [solver] ---- */
 typedef enum { SOLVER_FV, SOLVER_SPH } solver_kind;
@@ -151,6 +162,7 @@ typedef struct {
   drag_params drag;
   consol_params consolidation;
   erosion_params erosion;
+  screen_params screens;
   solver_params solver;
   output_params output;
 } ro_case;

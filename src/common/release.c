@@ -12,9 +12,6 @@
 
 #include "caseio.h"
 
-/* A raster matches the terrain grid when sizes agree within this fraction of the cell size. */
-#define RELEASE__GRID_RTOL 1e-6
-
 static const char *release_kind_name(release_kind k)
 {
   switch (k) {
@@ -24,23 +21,6 @@ static const char *release_kind_name(release_kind k)
   case RELEASE_RASTER: return "raster";
   default: return "unknown";
   }
-}
-
-/* caseio_resolve_path() (absolute paths unchanged, relative ones joined to the case folder), with
- * an error instead of silent truncation when the joined path does not fit. */
-static ro_status resolve_case_path(const ro_case *c, const char *path, char *out, size_t n)
-{
-  if (strlen(c->dir) + 1 + strlen(path) >= n)
-    return ro_error(RO_EINPUT, "%s: [release] file '%s': path longer than %zu characters once joined "
-                    "to the case folder '%s'", c->path, path, n - 1, c->dir);
-  caseio_resolve_path(c, path, out, n);
-  return RO_OK;
-}
-
-static int has_extension(const char *path, const char *ext)
-{
-  const char *slash = strrchr(path, '/'), *dot = strrchr(path, '.');
-  return dot && (!slash || dot > slash) && strcasecmp(dot, ext) == 0;
 }
 
 static ro_status check_shape(const ro_case *c)
@@ -91,37 +71,15 @@ static void fill_shape(release *r, const release_params *p, const ro_grid *g)
 static ro_status read_raster(release *r, const ro_case *c, const terrain *t)
 {
   const ro_grid *g = &t->grid;
-  const double tol = RELEASE__GRID_RTOL * g->dx;
-  char path[RO_PATH_MAX];
   terrain rt;
-  const ro_grid *rg;
   ro_status st;
 
   if (c->release.file[0] == '\0')
     return ro_error(RO_EINPUT, "%s: [release] file: a raster release needs a file of depths", c->path);
-  st = resolve_case_path(c, c->release.file, path, sizeof path);
-  if (st != RO_OK) return st;
   /* nodata cells come back as TERRAIN_OPEN and mean "no release here" */
-  if (has_extension(path, ".asc"))
-    st = terrain_read_esri(&rt, path, BOUNDARY_OPEN);
-  else if (has_extension(path, ".nc"))
-    st = terrain_read_netcdf(&rt, path, "", BOUNDARY_OPEN);
-  else
-    return ro_error(RO_EINPUT, "%s: [release] file '%s': unknown raster format: expected an ESRI ASCII "
-                    "grid (.asc) or a netCDF file (.nc)", c->path, path);
+  st = terrain_read_raster(t, c, "[release]", c->release.file, &rt);
   if (st != RO_OK) return st;
-
-  rg = &rt.grid;
-  if (rg->nx != g->nx || rg->ny != g->ny || fabs(rg->dx - g->dx) > tol || fabs(rg->dy - g->dy) > tol ||
-      fabs(rg->x0 - g->x0) > tol || fabs(rg->y0 - g->y0) > tol) {
-    st = ro_error(RO_EINPUT, "%s: [release] raster %s: grid of %td x %td cells of %.10g m with lower-left "
-                  "corner (%.10g, %.10g) does not match the terrain grid (%s) of %td x %td cells of "
-                  "%.10g m with lower-left corner (%.10g, %.10g) (allowed difference %g m)", c->path,
-                  path, rg->nx, rg->ny, rg->dx, rg->x0, rg->y0, t->source, g->nx, g->ny, g->dx, g->x0,
-                  g->y0, tol);
-    terrain_clean(&rt);
-    return st;
-  }
+  const char *path = rt.source;
   for (ptrdiff_t j = 0; j < g->ny; j++) {
     for (ptrdiff_t i = 0; i < g->nx; i++) {
       const ptrdiff_t k = ro_grid_index(g, i, j);

@@ -29,6 +29,12 @@ double rheo_sigma_eff(double rho_s, double rho_w, double n, double g_n, double h
   return s > 0.0 ? s : 0.0;
 }
 
+double rheo_sigma_eff_screen(double rho_s, double rho_w, double n, double g_n, double h)
+{
+  double s = ((1.0 - n) * rho_s + n * rho_w) * g_n * h;
+  return s > 0.0 ? s : 0.0;
+}
+
 /* Bingham: the basal stress tau_b >= tau_y of the depth-averaged uniform flow with mean speed v,
  * largest root of 2 tau^3 - 3 (tau_y + 2 mu v / h) tau^2 + tau_y^3 = 0 (REFERENCES.md 2). */
 static double rheo__bingham(double tau_y, double mu, double h, double v)

@@ -40,6 +40,11 @@ double rheo_implicit_speed(const rheo_params *p, const rheo_point *s, double v_s
  * material. Returns >= 0. */
 double rheo_sigma_eff(double rho_s, double rho_w, double n, double g_n, double h, double p_rel);
 
+/* Effective normal stress at the base of a layer over a permeable drainage screen: the total basal
+ * pore pressure is zero there (seed 001, Fig. 11: the hydrostatic part cancels the excess), so the
+ * whole weight is carried by the grains: sigma' = ((1 - n) rho_s + n rho_w) g_n h. */
+double rheo_sigma_eff_screen(double rho_s, double rho_w, double n, double g_n, double h);
+
 /* Check parameter ranges of the selected law; message names the key and the allowed range. */
 ro_status rheo_check(const rheo_params *p);
 

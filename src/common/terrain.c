@@ -294,6 +294,111 @@ static ro_status build_analytic(terrain *t, const ro_case *c)
   return RO_OK;
 }
 
+/* A raster matches the terrain grid when sizes agree within this fraction of the cell size. */
+#define TERRAIN__GRID_RTOL 1e-6
+
+static int has_extension(const char *path, const char *ext)
+{
+  const char *slash = strrchr(path, '/'), *dot = strrchr(path, '.');
+  return dot && (!slash || dot > slash) && strcasecmp(dot, ext) == 0;
+}
+
+ro_status terrain_read_raster(const terrain *t, const ro_case *c, const char *what, const char *file,
+                              terrain *out)
+{
+  const ro_grid *g = &t->grid;
+  const double tol = TERRAIN__GRID_RTOL * g->dx;
+  char path[RO_PATH_MAX];
+  ro_status st;
+
+  memset(out, 0, sizeof *out);
+  if (strlen(c->dir) + 1 + strlen(file) >= sizeof path)
+    return ro_error(RO_EINPUT, "%s: %s '%s': path longer than %zu characters once joined to the case "
+                    "folder '%s'", c->path, what, file, sizeof path - 1, c->dir);
+  caseio_resolve_path(c, file, path, sizeof path);
+  /* nodata cells come back as TERRAIN_OPEN */
+  if (has_extension(path, ".asc"))
+    st = terrain_read_esri(out, path, BOUNDARY_OPEN);
+  else if (has_extension(path, ".nc"))
+    st = terrain_read_netcdf(out, path, "", BOUNDARY_OPEN);
+  else
+    return ro_error(RO_EINPUT, "%s: %s '%s': unknown raster format: expected an ESRI ASCII grid (.asc) "
+                    "or a netCDF file (.nc)", c->path, what, path);
+  if (st != RO_OK) return st;
+  const ro_grid *rg = &out->grid;
+  if (rg->nx != g->nx || rg->ny != g->ny || fabs(rg->dx - g->dx) > tol || fabs(rg->dy - g->dy) > tol ||
+      fabs(rg->x0 - g->x0) > tol || fabs(rg->y0 - g->y0) > tol) {
+    st = ro_error(RO_EINPUT, "%s: %s raster %s: grid of %td x %td cells of %.10g m with lower-left "
+                  "corner (%.10g, %.10g) does not match the terrain grid (%s) of %td x %td cells of "
+                  "%.10g m with lower-left corner (%.10g, %.10g) (allowed difference %g m)", c->path,
+                  what, path, rg->nx, rg->ny, rg->dx, rg->x0, rg->y0, t->source, g->nx, g->ny, g->dx,
+                  g->x0, g->y0, tol);
+    terrain_clean(out);
+    return st;
+  }
+  snprintf(out->source, sizeof out->source, "%s", path);
+  return RO_OK;
+}
+
+/* Drainage screens from [screens]: a raster mask (nonzero = screen) and/or rectangles
+ * "x_min x_max y_min y_max; ..." covering the cells whose centres lie inside. */
+static ro_status build_screens(terrain *t, const ro_case *c)
+{
+  const screen_params *p = &c->screens;
+  const ro_grid *g = &t->grid;
+  const ptrdiff_t n = ro_grid_size(g);
+  if (p->file[0] == '\0' && strspn(p->rectangles, " \t;") == strlen(p->rectangles)) return RO_OK;
+  t->screen = calloc((size_t)n, 1);
+  if (!t->screen) return ro_error(RO_ENOMEM, "screen mask of %td cells: out of memory", n);
+  if (p->file[0] != '\0') {
+    terrain m;
+    ro_status st = terrain_read_raster(t, c, "[screens] file", p->file, &m);
+    if (st != RO_OK) return st;
+    for (ptrdiff_t k = 0; k < n; k++) t->screen[k] = m.kind[k] == TERRAIN_INSIDE && m.z[k] != 0.0;
+    terrain_clean(&m);
+  }
+  const char *s = p->rectangles;
+  for (int group = 1; *s; ++group) {
+    const char *end = strchr(s, ';');
+    size_t len = end ? (size_t)(end - s) : strlen(s);
+    char buf[256];
+    if (len >= sizeof buf)
+      return ro_error(RO_EINPUT, "%s: [screens] rectangles: rectangle %d is too long", c->path, group);
+    memcpy(buf, s, len);
+    buf[len] = '\0';
+    s += len + (end ? 1 : 0);
+    if (strspn(buf, " \t") == len) continue; /* empty group, e.g. a trailing ';' */
+    double v[4];
+    char *q = buf, *e;
+    int k = 0;
+    for (; k < 4; ++k) {
+      v[k] = strtod(q, &e);
+      if (e == q || !isfinite(v[k])) break;
+      q = e;
+    }
+    if (k < 4 || strspn(q, " \t") != strlen(q))
+      return ro_error(RO_EINPUT, "%s: [screens] rectangles = %s: rectangle %d '%s' needs four numbers "
+                      "x_min x_max y_min y_max (m)", c->path, p->rectangles, group, buf);
+    if (!(v[0] < v[1]) || !(v[2] < v[3]))
+      return ro_error(RO_EINPUT, "%s: [screens] rectangles: rectangle %d has x_min = %g, x_max = %g, "
+                      "y_min = %g, y_max = %g: needs x_min < x_max and y_min < y_max", c->path, group,
+                      v[0], v[1], v[2], v[3]);
+    long covered = 0;
+    for (ptrdiff_t j = 0; j < g->ny; j++)
+      for (ptrdiff_t i = 0; i < g->nx; i++) {
+        double x = ro_grid_xc(g, i), y = ro_grid_yc(g, j);
+        if (x >= v[0] && x <= v[1] && y >= v[2] && y <= v[3]) {
+          t->screen[ro_grid_index(g, i, j)] = 1;
+          ++covered;
+        }
+      }
+    if (covered == 0)
+      return ro_error(RO_EINPUT, "%s: [screens] rectangles: rectangle %d (%g..%g, %g..%g) covers no cell "
+                      "centre of the terrain grid", c->path, group, v[0], v[1], v[2], v[3]);
+  }
+  return RO_OK;
+}
+
 ro_status terrain_build(terrain *t, const ro_case *c)
 {
   const terrain_params *p = &c->terrain;
@@ -346,6 +451,11 @@ ro_status terrain_build(terrain *t, const ro_case *c)
       return ro_error(RO_ENOMEM, "erodible depth of %td cells: out of memory", n);
     }
     for (ptrdiff_t k = 0; k < n; k++) t->erodible[k] = c->erosion.max_depth;
+  }
+  st = build_screens(t, c);
+  if (st != RO_OK) {
+    terrain_clean(t);
+    return st;
   }
   return RO_OK;
 }

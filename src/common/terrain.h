@@ -38,6 +38,12 @@ ro_status terrain_read_esri(terrain *t, const char *path, boundary_kind nodata);
 ro_status terrain_read_netcdf(terrain *t, const char *path, const char *variable, boundary_kind nodata);
 ro_status terrain_read_geotiff(terrain *t, const char *path, boundary_kind nodata);
 
+/* Read a raster (ESRI ASCII .asc or netCDF .nc, by extension; path relative to the case folder) that
+ * must lie on the grid of t: values in out->z, nodata cells as TERRAIN_OPEN in out->kind. `what`
+ * names the key in messages, e.g. "[release] file". The caller cleans out. */
+ro_status terrain_read_raster(const terrain *t, const ro_case *c, const char *what, const char *file,
+                              terrain *out);
+
 /* Allocate a flat terrain of the given grid (z = 0, all inside); fields zero, screen/erodible NULL. */
 ro_status terrain_alloc_grid(terrain *t, const ro_grid *g);
 

@@ -1,0 +1,2 @@
+/* consol.c -- placeholder until the module lands. */
+#include "consol.h"

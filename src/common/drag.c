@@ -1,0 +1,2 @@
+/* drag.c -- placeholder until the module lands. */
+#include "drag.h"

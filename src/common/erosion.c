@@ -1,0 +1,2 @@
+/* erosion.c -- placeholder until the module lands. */
+#include "erosion.h"
