@@ -27,6 +27,7 @@ src_librunout_la_SOURCES = \
 src_librunout_la_LIBADD = $(RO_LIBS)
 
 bin_PROGRAMS = runout
+bin_SCRIPTS = scripts/runout-plot
 runout_SOURCES = src/runout.c
 runout_LDADD = src/librunout.la $(RO_LIBS)
 
@@ -70,5 +71,5 @@ TESTS = $(check_PROGRAMS) tests/test_cli.sh
 AM_TESTS_ENVIRONMENT = RUNOUT='$(abs_top_builddir)/runout$(EXEEXT)'; export RUNOUT; \
 	RO_TEST_DATA='$(abs_top_srcdir)/tests/data'; export RO_TEST_DATA; OMP_NUM_THREADS=2; export OMP_NUM_THREADS;
 
-EXTRA_DIST = tests/test_cli.sh tests/data docs scripts/install-deps .ci/run README.md
+EXTRA_DIST = tests/test_cli.sh tests/data docs scripts/install-deps scripts/runout-plot.in .ci/run README.md
 CLEANFILES = tests/*.nc tests/*.csv

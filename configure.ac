@@ -76,6 +76,7 @@ AC_PATH_PROG([PYTHON3], [python3], [/usr/bin/python3], [/usr/bin$PATH_SEPARATOR$
 AC_SUBST([PYTHON3])
 
 AC_CONFIG_FILES([Makefile])
+AC_CONFIG_FILES([scripts/runout-plot], [chmod +x scripts/runout-plot])
 AC_OUTPUT
 
 AS_IF([test "x$OPENMP_CFLAGS" = x], [ro_omp=no], [ro_omp="yes ($OPENMP_CFLAGS)"])
