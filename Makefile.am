@@ -68,8 +68,18 @@ tests_test_erosion_CPPFLAGS = $(TEST_CPPFLAGS)
 tests_test_erosion_LDADD = $(TEST_LIBS)
 
 TESTS = $(check_PROGRAMS) tests/test_cli.sh
+
+# ---- benchmarks (not tests): `make benchmarks` ----
+EXTRA_PROGRAMS = benchmarks/fv-throughput/fv_throughput
+benchmarks_fv_throughput_fv_throughput_SOURCES = benchmarks/fv-throughput/fv_throughput.c
+benchmarks_fv_throughput_fv_throughput_LDADD = src/librunout.la $(RO_LIBS)
+
+benchmarks: $(EXTRA_PROGRAMS)
+	@echo "FV throughput (CFLAGS: $(CFLAGS) $(OPENMP_CFLAGS)):"
+	@for t in 1 2; do ./benchmarks/fv-throughput/fv_throughput --threads $$t || exit 1; done
+.PHONY: benchmarks
 AM_TESTS_ENVIRONMENT = RUNOUT='$(abs_top_builddir)/runout$(EXEEXT)'; export RUNOUT; \
 	RO_TEST_DATA='$(abs_top_srcdir)/tests/data'; export RO_TEST_DATA; OMP_NUM_THREADS=2; export OMP_NUM_THREADS;
 
 EXTRA_DIST = tests/test_cli.sh tests/data docs scripts/install-deps scripts/runout-plot.in .ci/run README.md
-CLEANFILES = tests/*.nc tests/*.csv
+CLEANFILES = tests/*.nc tests/*.csv $(EXTRA_PROGRAMS)

@@ -22,6 +22,8 @@
 #include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_sparse.h>
 
+#define CONSOL__PI 3.14159265358979323846
+
 /* FTCS runs the column loop in parallel when at least this many columns are active. */
 #define CONSOL__OMP_MIN_COLUMNS 64
 
@@ -60,7 +62,7 @@ double consol_cv(double k_v, double k_w)
 double consol_beta(double cv, double h)
 {
   /* seed 001 Eqs. 22-24: beta = c_v pi^2 / (4 h^2) */
-  return cv * M_PI * M_PI / (4.0 * h * h);
+  return cv * CONSOL__PI * CONSOL__PI / (4.0 * h * h);
 }
 
 double consol_cosine_step(double p_b, double beta, double source, double dt)

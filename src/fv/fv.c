@@ -54,6 +54,7 @@ struct fv_solver {
   /* bookkeeping */
   double t;
   long steps;
+  double cell_updates;       /* cells touched by the steps so far (active region, each stage pair) */
   double volume0, outflow, clipped;
   double x_top, y_top;       /* highest release cell */
   /* compact output buffers */
@@ -144,6 +145,7 @@ static void fv__free_all(fv_solver *s)
 void fv_free(fv_solver *s) { fv__free_all(s); }
 
 double fv_time(const fv_solver *s) { return s->t; }
+double fv_cell_updates(const fv_solver *s) { return s->cell_updates; }
 long fv_steps(const fv_solver *s) { return s->steps; }
 double fv_density(const fv_solver *s) { return s->rho; }
 
@@ -699,6 +701,8 @@ static void fv__copy(fv_solver *s, double *dh, double *du, double *dv, double *d
 ro_status fv_step(fv_solver *s, double dt_limit, double *dt_taken)
 {
   fv__ranges(s);
+  for (ptrdiff_t j = 0; j < s->ny; ++j)
+    if (s->hi[j] >= s->lo[j]) s->cell_updates += (double)(s->hi[j] - s->lo[j] + 1);
   /* CFL time step over the wet cells (deterministic: max is order-independent) */
   double rate = 0.0;
 #pragma omp parallel for schedule(static) reduction(max : rate)

@@ -1,0 +1,107 @@
+/* fv_throughput.c -- finite-volume throughput benchmark (not a test): cell updates per second
+ * (one full second-order time step of one cell) on
+ *   wet:      a fully wet 1000 x 1000 grid (a Gaussian hump of water on a 1 m deep lake, frictionless),
+ *   dambreak: a dam break on a plane running out onto a flat, where most cells stay dry (Voellmy),
+ * with the thread count of OMP_NUM_THREADS / --threads. Prints one line per case.
+ *   fv_throughput [--threads N] [--n N] [--steps S] [--case wet|dambreak|all] */
+#include "config.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "caseio.h"
+#include "fv/fv.h"
+#include "log.h"
+#include "release.h"
+#include "terrain.h"
+
+static int run(const char *name, const char *text, int steps, int gaussian)
+{
+  ro_case c;
+  terrain t = {0};
+  release r = {0};
+  fv_solver *fv = NULL;
+  if (caseio_load_string(&c, text, name) || terrain_build(&t, &c) || release_build(&r, &c, &t)) {
+    fprintf(stderr, "fv_throughput: %s\n", ro_last_error());
+    return 1;
+  }
+  if (gaussian) { /* 1 m lake plus a 0.5 m Gaussian hump of 20 cells radius in the middle */
+    const ro_grid *g = &t.grid;
+    double xc = g->x0 + 0.5 * g->nx * g->dx, yc = g->y0 + 0.5 * g->ny * g->dy, w = 20.0 * g->dx;
+    for (ptrdiff_t j = 0; j < g->ny; ++j)
+      for (ptrdiff_t i = 0; i < g->nx; ++i) {
+        double dx = ro_grid_xc(g, i) - xc, dy = ro_grid_yc(g, j) - yc;
+        r.depth[ro_grid_index(g, i, j)] = 1.0 + 0.5 * exp(-(dx * dx + dy * dy) / (w * w));
+      }
+  }
+  if (fv_create(&fv, &c, &t, &r)) {
+    fprintf(stderr, "fv_throughput: %s\n", ro_last_error());
+    return 1;
+  }
+  double dt;
+  fv_step(fv, 1e9, &dt); /* warm-up step, not timed */
+  double u0 = fv_cell_updates(fv), w0 = ro_wall_time();
+  for (int k = 0; k < steps; ++k)
+    if (fv_step(fv, 1e9, &dt)) {
+      fprintf(stderr, "fv_throughput: %s\n", ro_last_error());
+      return 1;
+    }
+  double wall = ro_wall_time() - w0, upd = fv_cell_updates(fv) - u0;
+  int threads = 1;
+#ifdef _OPENMP
+  threads = omp_get_max_threads();
+#endif
+  printf("%-9s grid %5td x %-5td threads %d  steps %4d  wall %7.3f s  active cells/step %9.0f  "
+         "%.3e cell updates/s  (%.3e grid cells x steps/s)\n",
+         name, t.grid.nx, t.grid.ny, threads, steps, wall, upd / steps, upd / wall,
+         (double)t.grid.nx * (double)t.grid.ny * steps / wall);
+  fv_free(fv);
+  release_clean(&r);
+  terrain_clean(&t);
+  caseio_clean(&c);
+  return 0;
+}
+
+int main(int argc, char **argv)
+{
+  int n = 1000, steps = 50;
+  const char *which = "all";
+  for (int a = 1; a < argc; ++a) {
+    if (!strcmp(argv[a], "--threads") && a + 1 < argc) {
+#ifdef _OPENMP
+      omp_set_num_threads(atoi(argv[++a]));
+#else
+      ++a;
+#endif
+    } else if (!strcmp(argv[a], "--n") && a + 1 < argc) n = atoi(argv[++a]);
+    else if (!strcmp(argv[a], "--steps") && a + 1 < argc) steps = atoi(argv[++a]);
+    else if (!strcmp(argv[a], "--case") && a + 1 < argc) which = argv[++a];
+    else {
+      fprintf(stderr, "usage: fv_throughput [--threads N] [--n N] [--steps S] [--case wet|dambreak|all]\n");
+      return 2;
+    }
+  }
+  char text[2048];
+  int st = 0;
+  if (!strcmp(which, "all") || !strcmp(which, "wet")) {
+    snprintf(text, sizeof text,
+             "[terrain]\ntype = plane\nslope_deg = 0\nnx = %d\nny = %d\ndx = 1\n"
+             "[release]\ntype = box\nx_min = -1\nx_max = 1e9\ny_min = -1\ny_max = 1e9\ndepth = 1\n"
+             "[rheology]\nlaw = none\n", n, n);
+    st |= run("wet", text, steps, 1);
+  }
+  if (!strcmp(which, "all") || !strcmp(which, "dambreak")) {
+    snprintf(text, sizeof text,
+             "[terrain]\ntype = plane_flat\nslope_deg = 20\nslope_length = %g\nnx = %d\nny = %d\ndx = 1\n"
+             "z0 = 500\n[release]\ntype = box\nx_min = 20\nx_max = 120\ny_min = %g\ny_max = %g\n"
+             "depth = 5\n[rheology]\nlaw = voellmy\ntan_phi = 0.2\nxi = 500\n",
+             0.6 * n, n, n, 0.45 * n, 0.55 * n);
+    st |= run("dambreak", text, 4 * steps, 0);
+  }
+  return st;
+}
