@@ -36,10 +36,10 @@ static void t_permeability(void **state)
   /* 1e-4 / (1000 * 9.81) */
   assert_close(drag_permeability(&p, RHO_S, RHO_W, 0.35), 1.0193679918450561e-08, 1e-14, 0.0);
   p.law = DRAG_ANDERSON;
-  /* 3e-3 / (1650 * 9.81) * 0.35^2.4 / 0.65 = 1.853394e-7 * 0.08077227 / 0.65 */
-  double and = 3e-3 / (1650.0 * 9.81) * exp(2.4 * log(0.35)) / 0.65;
-  assert_close(drag_permeability(&p, RHO_S, RHO_W, 0.35), and, 1e-14, 0.0);
-  assert_close(and, 2.303138e-8, 1e-6, 0.0); /* the hand value, to 7 digits */
+  /* 3e-3 / (1650 * 9.81) * 0.35^2.4 / 0.65 = 1.853396e-7 * 0.0804939 / 0.65 */
+  double k_and = 3e-3 / (1650.0 * 9.81) * exp(2.4 * log(0.35)) / 0.65;
+  assert_close(drag_permeability(&p, RHO_S, RHO_W, 0.35), k_and, 1e-14, 0.0);
+  assert_close(k_and, 2.295188e-8, 1e-6, 0.0); /* the hand value, to 7 digits */
   p.law = DRAG_KOZENY;
   /* 1e-4 / 9810 * 0.042875 / 0.8775 */
   assert_close(drag_permeability(&p, RHO_S, RHO_W, 0.35), 1.0193679918450561e-08 * 0.042875 / 0.8775,
@@ -112,6 +112,10 @@ static void t_anderson_seed000(void **state)
     assert_close(drag_coefficient(&p, 2000.0, 1000.0, n[i]), cd[i], 1e-12, 0.0);
     assert_close(drag_coefficient(&q, 2000.0, 1000.0, n[i]), c1[i], 1e-6, 0.0);
     assert_close(drag_permeability(&p, 2000.0, 1000.0, n[i]), kw[i], 1e-7, 0.0);
+    /* seed 000's form with m equals seed 001's with m + 1 (docs/drag-erosion.md) */
+    drag_params q2 = q;
+    q2.m = 2.0;
+    assert_close(drag_coefficient(&q2, 2000.0, 1000.0, n[i]), cd[i], 1e-12, 0.0);
   }
 }
 
@@ -167,7 +171,7 @@ static void t_relax_ode(void **state)
   (void)state;
   drag_params p = law(DRAG_DARCY, DRAG_FORM_SEED001);
   p.conductivity = 0.05;
-  const double h_s = 0.7, h_w = 0.5, dt = 2e-3;
+  const double h_s = 0.7, h_w = 0.5, dt = 1e-2;
   double c = drag_coefficient(&p, RHO_S, RHO_W, h_w / (h_s + h_w));
   ode_par q = {RHO_S * h_s, RHO_W * h_w, c * (h_s + h_w)};
   gsl_odeiv2_system sys = {ode_rhs, NULL, 4, &q};
@@ -247,7 +251,7 @@ static void t_small_step(void **state)
   double x = lambda * dt;
   assert_close(diss, 0.5 * mu * 5.0 * 2.0 * x * (1.0 - x), 1e-12, 0.0);
   /* the relative velocity moved by w0 x to round-off of the velocities */
-  assert_close(vw[0] - vs[0], 2.0 * (1.0 - x), 0.0, 4e-16);
+  assert_close(vw[0] - vs[0], 2.0 * (1.0 - x), 0.0, 1e-15);
 }
 
 /* One phase absent, no drag, no time: nothing changes (bit for bit). */

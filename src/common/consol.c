@@ -393,6 +393,12 @@ static ro_status consol__build_cvode(consol_columns *c, ptrdiff_t nact)
   what = "SUNLinSol_KLU";
   c->ls = SUNLinSol_KLU(c->y, c->jac, c->ctx);
   if (!c->ls) goto fail_null;
+  /* natural ordering: the blocks are tridiagonal, so Gaussian elimination in order has no fill-in
+   * and no ordering needs computing (KLU analyses the pattern again after every CVodeReInit) */
+  if ((flag = SUNLinSol_KLUSetOrdering(c->ls, 2)) != 0) {
+    what = "SUNLinSol_KLUSetOrdering";
+    goto fail_flag;
+  }
   what = "CVodeCreate";
   c->cvode = CVodeCreate(CV_BDF, c->ctx);
   if (!c->cvode) goto fail_null;

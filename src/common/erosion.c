@@ -10,10 +10,6 @@
 #define EROSION__DEPTH_MAX 1e4   /* max_depth (m), [0, DEPTH_MAX] */
 #define EROSION__NB_MAX 0.99     /* bed_porosity (-), [0, NB_MAX] */
 
-/* Growth exponent above which h expm1(x) is evaluated in logarithms (expm1(600) ~ 4e260: no
- * overflow below it for any depth < 1e47 m). */
-#define EROSION__X_LOG 600.0
-
 const char *erosion_name(erosion_kind k)
 {
   switch (k) {
@@ -32,13 +28,10 @@ double erosion_rate(const erosion_params *p, double h, double speed)
 double erosion_depth(const erosion_params *p, double h, double speed, double dt, double left)
 {
   if (p->law != EROSION_HUNGR || !(h > 0.0) || !(dt > 0.0) || !(left > 0.0)) return 0.0;
-  double x = p->e_s * fabs(speed) * dt; /* growth exponent: E_s times the distance travelled */
-  if (!(x > 0.0)) return 0.0;
-  if (x > EROSION__X_LOG) { /* h (e^x - 1) = h e^x to round-off: compare in logs, no overflow */
-    double log_dz = x + log(h);
-    return log_dz >= log(left) ? left : exp(log_dz);
-  }
-  double dz = h * expm1(x);
+  /* The entrained material joins at rest and momentum is conserved, so h |v| is invariant while the
+   * layer grows: the rate E_s h |v| is constant over the step and the growth is exactly linear. */
+  double dz = p->e_s * h * fabs(speed) * dt;
+  if (!(dz > 0.0)) return 0.0;
   return dz < left ? dz : left;
 }
 

@@ -24,9 +24,10 @@
 /* Erosion rate e_R = E_s h |speed| (m/s of bed lowering); 0 for EROSION_NONE or h <= 0. */
 double erosion_rate(const erosion_params *p, double h, double speed);
 
-/* Bed thickness eroded over dt (m) under a flow of depth h moving at |speed|, frozen over the step:
- * the exact solution of dh/dt = E_s |speed| h, h (exp(E_s |speed| dt) - 1) (expm1), limited by the
- * erodible depth left: 0 <= dz <= left, and dz == left exactly when the limit is reached.
+/* Bed thickness eroded over dt (m) under a flow of depth h moving at |speed|: E_s h |speed| dt,
+ * limited by the erodible depth left: 0 <= dz <= left, and dz == left exactly when the limit is
+ * reached. This is exact for the entrainment alone: the eroded material joins at rest with the
+ * momentum h v conserved, so h |v| (and the rate) stays constant while the layer grows.
  * 0 for EROSION_NONE, h <= 0, speed = 0, E_s = 0, dt <= 0 or left <= 0. */
 double erosion_depth(const erosion_params *p, double h, double speed, double dt, double left);
 
