@@ -37,9 +37,13 @@ ro_status run_check_supported(const ro_case *c)
     return ro_error(RO_EUNSUPPORTED, "%s: [consolidation] model: consolidation of the basal pore "
                     "pressure is not part of this version yet; use model = none (the relative pore "
                     "pressure is then carried unchanged with the mass)", c->path);
-  if (c->erosion.law != EROSION_NONE)
-    return ro_error(RO_EUNSUPPORTED, "%s: [erosion] law: erosion is not part of this version yet; use "
-                    "law = none", c->path);
+  if (c->erosion.law != EROSION_NONE && !(c->erosion.max_depth > 0.0))
+    return ro_error(RO_EINPUT, "%s: [erosion] law = hungr with max_depth = 0: nothing can be eroded; "
+                    "set [erosion] max_depth > 0 m", c->path);
+  int screens = c->screens.file[0] || strspn(c->screens.rectangles, " \t;") != strlen(c->screens.rectangles);
+  if (screens)
+    return ro_error(RO_EUNSUPPORTED, "%s: [screens]: drainage screens act through the fd consolidation "
+                    "columns, which the solvers of this version do not run yet", c->path);
   return RO_OK;
 }
 

@@ -2,9 +2,10 @@
  * three resolutions with the observed order of convergence; the single cosine mode of seed 001
  * Eqs. 15-25 and its source; the drained base (screen); FTCS against CVODE on a moving, thinning
  * column; a thin column (FTCS substep limit, CVODE stays stable); many columns at once; error paths. */
-#define _POSIX_C_SOURCE 200809L
+#define _GNU_SOURCE /* feenableexcept, clock_gettime */
 #include "testutil.h"
 
+#include <fenv.h>
 #include <stdlib.h>
 #include <time.h>
 
@@ -623,6 +624,7 @@ static void t_errors(void **state)
 
 int main(void)
 {
+  feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(t_series_references), cmocka_unit_test(t_pointwise),
       cmocka_unit_test(t_cosine_terzaghi),   cmocka_unit_test(t_cosine_source),

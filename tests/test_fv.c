@@ -314,6 +314,49 @@ static void t_voellmy_slab(void **state)
   sim_close(&s);
 }
 
+/* ------------------------------------------------------------------ erosion */
+
+/* Frictionless slab on a 30 degree plane eroding its bed (Hungr, E_s): with the entrained mass
+ * joining at rest, dh/dt = E_s h v and d(h v)/dt = g sin(theta) h give h = h0 cosh(w t),
+ * v = (w / E_s) tanh(w t), w = sqrt(E_s g sin(theta)) in the uniform middle of a long slab; the
+ * mass balance includes the eroded volume to round-off. */
+static void t_erosion_slab(void **state)
+{
+  (void)state;
+  const double th = 30.0 * M_PI / 180.0, hn = 2.0, es = 0.01;
+  char text[1024];
+  snprintf(text, sizeof text,
+           "[terrain]\ntype = plane\nslope_deg = 30\nnx = 1200\nny = 3\ndx = 1\nz0 = 1000\n"
+           "boundary = open\n"
+           "[release]\ntype = box\nx_min = 0\nx_max = 1200\ny_min = -1\ny_max = 10\ndepth = %.17g\n"
+           "porosity = 0\n[material]\nrho_s = 2000\nrho_w = 0\n[rheology]\nlaw = none\n"
+           "[erosion]\nlaw = hungr\ne_s = %g\nmax_depth = 10\n",
+           hn / cos(th), es);
+  sim s;
+  sim_open(&s, text);
+  sim_start(&s);
+  const double w = sqrt(es * G * sin(th));
+  const double times[2] = {2.0, 5.0};
+  for (int q = 0; q < 2; ++q) {
+    sim_run(&s, times[q]);
+    output_frame fr;
+    fv_frame(s.fv, &fr);
+    ptrdiff_t k = 1200 + 600;
+    double H = fr.depth[k], v = fr.velocity_x[k] / cos(th);
+    double He = hn / cos(th) * cosh(w * times[q]), ve = w / es * tanh(w * times[q]);
+    print_message("eroding slab t = %.1f s: depth %.5f m (exact %.5f, %.2e rel.), speed %.4f m/s (exact "
+                  "%.4f, %.2e rel.)\n", times[q], H, He, (H - He) / He, v, ve, (v - ve) / ve);
+    assert_close(H, He, 1e-4, 0.0);
+    assert_close(v, ve, 1e-4, 0.0);
+  }
+  output_diag d;
+  fv_diag(s.fv, &d);
+  print_message("eroded %.3f m^3, relative mass error %.3e\n", fv_eroded_volume(s.fv), d.mass_error);
+  assert_true(fv_eroded_volume(s.fv) > 0.5 * s.r.volume);
+  assert_true(fabs(d.mass_error) < 1e-13);
+  sim_close(&s);
+}
+
 /* ------------------------------------------------------------------ conservation, threads */
 
 static const char *spread_case =
@@ -395,6 +438,7 @@ int main(void)
       cmocka_unit_test(t_lake_bowl_slope_correction),
       cmocka_unit_test(t_static_mass),
       cmocka_unit_test(t_voellmy_slab),
+      cmocka_unit_test(t_erosion_slab),
       cmocka_unit_test(t_mass_conservation),
       cmocka_unit_test(t_thread_independence),
   };

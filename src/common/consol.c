@@ -205,16 +205,16 @@ static double consol__cv_of(const consol_input *in, double cv) { return in->cv !
 static ro_status consol__check_inputs(const consol_columns *cols, const consol_input *inputs,
                                       double cv, double dt)
 {
-  if (!(dt >= 0.0) || !isfinite(dt))
+  if (!isfinite(dt) || dt < 0.0)
     return ro_error(RO_EINPUT, "consol: time step dt = %g s: must be finite and >= 0", dt);
   for (ptrdiff_t c = 0; c < cols->ncol; ++c) {
     const consol_input *in = &inputs[c];
     if (!in->active) continue;
     double cvc = consol__cv_of(in, cv);
-    if (!(in->h > 0.0) || !isfinite(in->h))
+    if (!isfinite(in->h) || in->h <= 0.0)
       return ro_error(RO_EINPUT, "consol: column %td: height h = %g m: must be > 0 (deactivate dry "
                       "columns)", c, in->h);
-    if (!(cvc >= 0.0) || !isfinite(cvc))
+    if (!isfinite(cvc) || cvc < 0.0)
       return ro_error(RO_EINPUT, "consol: column %td: c_v = %g m^2/s: must be finite and >= 0", c, cvc);
     if (!isfinite(in->dhdt) || !isfinite(in->dndt) || !isfinite(in->rho_g) || !isfinite(in->em))
       return ro_error(RO_EINPUT, "consol: column %td: non-finite source (dh/dt = %g m/s, dn/dt = %g 1/s, "
@@ -268,15 +268,20 @@ static ro_status consol__advance_ftcs(consol_columns *cols, const consol_input *
     if (!in->active) continue;
     ++nact;
     double cvc = consol__cv_of(in, cv);
+    if (cvc == 0.0) { /* no diffusion: one exact step of the sources */
+      cols->nsub[c] = 1;
+      continue;
+    }
     double hdz = in->h * dz;
-    double dts = 0.5 * hdz * hdz / cvc; /* +inf for c_v = 0 */
-    double need = dt / (CONSOL_FTCS_SAFETY * dts);
-    if (!(need <= (double)cols->ftcs_max))
+    double dts = 0.5 * hdz * hdz / cvc;
+    if (!(dt <= (double)cols->ftcs_max * CONSOL_FTCS_SAFETY * dts)) {
+      double need = dts > 0.0 ? dt / (CONSOL_FTCS_SAFETY * dts) : HUGE_VAL;
       return ro_error(RO_ESOLVER, "consol: FTCS column %td (h = %g m, c_v = %g m^2/s, dt = %g s) needs "
                       "%.4g substeps under the stability limit dt_s = 0.5 (h dzeta)^2 / c_v = %.4g s, "
                       "more than the limit of %ld: use [consolidation] integrator = cvode",
                       c, in->h, cvc, dt, ceil(need), dts, cols->ftcs_max);
-    long n = (long)ceil(need);
+    }
+    long n = (long)ceil(dt / (CONSOL_FTCS_SAFETY * dts));
     cols->nsub[c] = n < 1 ? 1 : n;
   }
 

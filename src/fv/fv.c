@@ -12,6 +12,7 @@
 #include <string.h>
 #include <stdio.h>
 
+#include "erosion.h"
 #include "rheology.h"
 
 #define FV_G 9.81
@@ -57,6 +58,11 @@ struct fv_solver {
   double cell_updates;       /* cells touched by the steps so far (active region, each stage pair) */
   double volume0, outflow, clipped;
   double x_top, y_top;       /* highest release cell */
+  /* erosion (seed 003; Hungr's law through src/common/erosion) */
+  erosion_params erosion;
+  terrain bed;               /* private copy of the bed (z, kind) that erosion lowers */
+  double *erodible;          /* erodible depth left per cell (compact), or NULL */
+  double eroded;             /* eroded volume so far (m^3) */
   /* compact output buffers */
   double *out_h, *out_u, *out_v, *out_p;
 };
@@ -135,6 +141,9 @@ static void fv__free_all(fv_solver *s)
   for (size_t k = 0; k < sizeof arrs / sizeof arrs[0]; ++k) free(*arrs[k]);
   free(s->kind);
   free(s->held);
+  free(s->erodible);
+  free(s->bed.z);
+  free(s->bed.kind);
   free(s->lo);
   free(s->hi);
   free(s->wlo);
@@ -146,6 +155,7 @@ void fv_free(fv_solver *s) { fv__free_all(s); }
 
 double fv_time(const fv_solver *s) { return s->t; }
 double fv_cell_updates(const fv_solver *s) { return s->cell_updates; }
+double fv_eroded_volume(const fv_solver *s) { return s->eroded; }
 long fv_steps(const fv_solver *s) { return s->steps; }
 double fv_density(const fv_solver *s) { return s->rho; }
 
@@ -246,6 +256,24 @@ ro_status fv_create(fv_solver **out, const ro_case *c, const terrain *t, const r
   for (ptrdiff_t j = 0; j < s->ny; ++j)
     for (ptrdiff_t i = 0; i < s->nx; ++i) v0 += s->h[fv__P(s, i, j)];
   s->volume0 = v0 * s->dx * s->dy;
+
+  s->erosion = c->erosion;
+  if (s->erosion.law != EROSION_NONE) {
+    if (!t->erodible) {
+      fv__free_all(s);
+      return ro_error(RO_EINPUT, "[erosion] law = %s: the terrain has no erodible depth",
+                      erosion_name(s->erosion.law));
+    }
+    s->bed.grid = t->grid;
+    s->bed.boundary = t->boundary;
+    s->bed.z = malloc((size_t)nc * sizeof(double));
+    s->bed.kind = malloc((size_t)nc);
+    s->erodible = malloc((size_t)nc * sizeof(double));
+    if (!s->bed.z || !s->bed.kind || !s->erodible) goto fail_mem;
+    memcpy(s->bed.z, t->z, (size_t)nc * sizeof(double));
+    memcpy(s->bed.kind, t->kind, (size_t)nc);
+    memcpy(s->erodible, t->erodible, (size_t)nc * sizeof(double));
+  }
   *out = s;
   return RO_OK;
 
@@ -698,6 +726,48 @@ static void fv__copy(fv_solver *s, double *dh, double *du, double *dv, double *d
   }
 }
 
+/* Erosion over dt (Hungr's law, src/common/erosion): the bed under a moving cell is lowered by the
+ * eroded thickness dz, which joins the mass at rest: H grows by dz, the momentum HU is unchanged and
+ * the free surface z + H stays where it was. The relative pore pressure of the mass is kept. Then the
+ * bed gradients (and g cos^2 theta) of the touched region are recomputed. */
+static void fv__erosion(fv_solver *s, double dt)
+{
+#pragma omp parallel for schedule(static)
+  for (ptrdiff_t j = 0; j < s->ny; ++j) {
+    double sum = 0.0;
+    for (ptrdiff_t i = s->lo[j]; i <= s->hi[j]; ++i) {
+      ptrdiff_t p = fv__P(s, i, j), k = j * s->nx + i;
+      double h = s->h[p];
+      if (s->kind[p] != TERRAIN_INSIDE || h <= s->h_dry) continue;
+      double v[2] = {s->hu[p] / h, s->hv[p] / h}, hn = h;
+      double dz = erosion_step1(&s->erosion, dt, fv__bed_speed(s, p, v[0], v[1]), &s->erodible[k], &hn, v);
+      if (!(dz > 0.0)) continue;
+      s->hp[p] *= hn / h;
+      s->h[p] = hn;
+      s->z[p] -= dz;
+      s->bed.z[k] -= dz;
+      sum += dz;
+    }
+    s->row_sum[j] = sum;
+  }
+  double dz = 0.0;
+  for (ptrdiff_t j = 0; j < s->ny; ++j) dz += s->row_sum[j];
+  if (dz == 0.0) return;
+  s->eroded += dz * s->dx * s->dy;
+#pragma omp parallel for schedule(static)
+  for (ptrdiff_t j = 0; j < s->ny; ++j)
+    for (ptrdiff_t i = s->lo[j] > 0 ? s->lo[j] - 1 : 0; i <= s->hi[j] + 1 && i < s->nx; ++i) {
+      ptrdiff_t p = fv__P(s, i, j);
+      double gx, gy;
+      terrain_cell_gradient(&s->bed, i, j, &gx, &gy);
+      s->zx[p] = gx;
+      s->zy[p] = gy;
+      double q = s->slope_correction ? 1.0 + gx * gx + gy * gy : 1.0;
+      s->gc[p] = FV_G / q;
+      s->cth[p] = 1.0 / sqrt(q);
+    }
+}
+
 ro_status fv_step(fv_solver *s, double dt_limit, double *dt_taken)
 {
   fv__ranges(s);
@@ -719,7 +789,9 @@ ro_status fv_step(fv_solver *s, double dt_limit, double *dt_taken)
   if (dt > s->dt_max) dt = s->dt_max;
   if (dt > dt_limit) dt = dt_limit;
 
-  /* Strang splitting: basal stress over dt/2, hyperbolic step over dt, basal stress over dt/2 */
+  /* Strang splitting: erosion and basal stress over dt/2, hyperbolic step over dt, basal stress and
+   * erosion over dt/2 */
+  if (s->erodible) fv__erosion(s, 0.5 * dt);
   fv__friction(s, 0.5 * dt, 0);
   double out, clip;
   if (s->order >= 2) {
@@ -748,6 +820,7 @@ ro_status fv_step(fv_solver *s, double dt_limit, double *dt_taken)
     clip = fv__stage(s, dt);
   }
   fv__friction(s, 0.5 * dt, 1);
+  if (s->erodible) fv__erosion(s, 0.5 * dt);
   s->outflow += out * dt;
   s->clipped += clip * s->dx * s->dy;
   s->t += dt;
@@ -823,12 +896,11 @@ void fv_diag(const fv_solver *s, output_diag *d)
   d->volume = vol * a;
   d->volume_solid = (1.0 - s->n) * d->volume;
   d->volume_fluid = s->n * d->volume;
-  d->mass_error = s->volume0 > 0.0 ? (d->volume - (s->volume0 - s->outflow)) / s->volume0 : 0.0;
+  d->mass_error = s->volume0 > 0.0 ? (d->volume - (s->volume0 - s->outflow + s->eroded)) / s->volume0 : 0.0;
   d->kinetic_energy = s->rho * ke * a;
   d->front_position = isfinite(front) ? front : 0.0;
   d->mean_speed = hsum > 0.0 ? hs / hsum : 0.0;
   d->max_speed = vmax;
-  if (getenv("FV_DEBUG")) fprintf(stderr, "clipped %.6e outflow %.6e V0 %.10f\n", s->clipped, s->outflow, s->volume0);
 }
 
 double fv_runout(const fv_solver *s)

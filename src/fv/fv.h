@@ -43,6 +43,9 @@ void fv_diag(const fv_solver *s, output_diag *d);
  * threshold: the runout length of the current state. */
 double fv_runout(const fv_solver *s);
 
+/* Volume eroded from the bed so far (m^3); it is part of the mass balance of fv_diag. */
+double fv_eroded_volume(const fv_solver *s);
+
 /* Mixture density (kg/m^3) used for energies and impact pressure. */
 double fv_density(const fv_solver *s);
 
