@@ -257,7 +257,7 @@ static void t_defaults(void **state)
   assert_string_equal(c.screens.rectangles, "");
 
   assert_int_equal(c.consolidation.model, CONSOL_NONE);
-  assert_int_equal(c.consolidation.integrator, CONSOL_CVODE);
+  assert_int_equal(c.consolidation.integrator, CONSOL_FTCS);
   assert_close(c.consolidation.cv, 0, 0, 0);
   assert_close(c.consolidation.k_v, 8e8, 0, 0);
   assert_int_equal(c.consolidation.nz, 21);
@@ -371,7 +371,7 @@ static const char full_case[] =
     "\n"
     "[consolidation]\n"
     "model = fd\n"
-    "integrator = ftcs\n"
+    "integrator = cvode\n"
     "cv = 0.001\n"
     "k_v = 1e7\n"
     "nz = 41\n"
@@ -477,7 +477,7 @@ static void t_full_case(void **state)
   assert_string_equal(c.screens.rectangles, "1 2 3 4; 5 6 7 8");
 
   assert_int_equal(c.consolidation.model, CONSOL_FD);
-  assert_int_equal(c.consolidation.integrator, CONSOL_FTCS);
+  assert_int_equal(c.consolidation.integrator, CONSOL_CVODE);
   assert_close(c.consolidation.cv, 0.001, 0, 0);
   assert_close(c.consolidation.k_v, 1e7, 0, 0);
   assert_int_equal(c.consolidation.nz, 41);

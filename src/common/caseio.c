@@ -252,7 +252,7 @@ static const key_info keys[] = {
     /* [consolidation] */
     ENUM("consolidation", "model", consolidation.model, CONSOL_NONE, consol_names,
          "evolution of the basal pore pressure"),
-    ENUM("consolidation", "integrator", consolidation.integrator, CONSOL_CVODE, integrator_names,
+    ENUM("consolidation", "integrator", consolidation.integrator, CONSOL_FTCS, integrator_names,
          "time integrator of the fd columns"),
     DBL("consolidation", "cv", consolidation.cv, "m^2/s", 0, R_CLOSED, 0, 1e3,
         "consolidation coefficient; 0 = from k_v and the drag law"),

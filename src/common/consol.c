@@ -24,6 +24,14 @@
 
 #define CONSOL__PI 3.14159265358979323846
 
+/* SUNDIALS version shim (written and tested against 6.4.1, Debian 12): 7.x takes a communicator in
+ * SUNContext_Create and reports errors through the context instead of CVodeSetErrHandlerFn. */
+#if SUNDIALS_VERSION_MAJOR >= 7
+#define CONSOL__COMM_NULL SUN_COMM_NULL
+#else
+#define CONSOL__COMM_NULL NULL
+#endif
+
 /* FTCS runs the column loop in parallel when at least this many columns are active. */
 #define CONSOL__OMP_MIN_COLUMNS 64
 
@@ -32,7 +40,7 @@ struct consol_columns {
   consol_integrator integrator;
   double rtol, atol;
   long ftcs_max, cvode_max;
-  double *p;          /* ncol * nz values, column-major by column */
+  double *p;          /* ncol * nz values, column c at p + c nz, base first */
   long *nsub;         /* FTCS: substeps of each column in the current call */
   /* packed active columns (CVODE): column index and coefficients of each packed slot */
   ptrdiff_t *map;
@@ -147,7 +155,7 @@ ro_status consol_columns_alloc(consol_columns **out, ptrdiff_t ncol, ptrdiff_t n
     c->src_n = malloc((size_t)ncol * sizeof *c->src_n);
     c->drained = malloc((size_t)ncol * sizeof *c->drained);
     if (!c->map || !c->diff || !c->src_h || !c->src_n || !c->drained) goto fail_nomem;
-    if (SUNContext_Create(NULL, &c->ctx) != 0) {
+    if (SUNContext_Create(CONSOL__COMM_NULL, &c->ctx) != 0) {
       c->ctx = NULL;
       consol_columns_free(c);
       return ro_error(RO_ESOLVER, "consol: SUNContext_Create failed");
@@ -374,11 +382,13 @@ static int consol__jac(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void
 }
 
 /* CVODE's messages go into the set's buffer (quoted in our error) instead of stderr. */
+#if SUNDIALS_VERSION_MAJOR < 7
 static void consol__cvode_err(int code, const char *module, const char *function, char *msg, void *data)
 {
   consol_columns *c = data;
   snprintf(c->cvode_msg, sizeof c->cvode_msg, "%s %s (%d): %s", module, function, code, msg);
 }
+#endif
 
 /* Build the CVODE objects for nact packed columns (only when the active count changed). */
 static ro_status consol__build_cvode(consol_columns *c, ptrdiff_t nact)
@@ -407,10 +417,12 @@ static ro_status consol__build_cvode(consol_columns *c, ptrdiff_t nact)
   what = "CVodeCreate";
   c->cvode = CVodeCreate(CV_BDF, c->ctx);
   if (!c->cvode) goto fail_null;
+#if SUNDIALS_VERSION_MAJOR < 7
   if ((flag = CVodeSetErrHandlerFn(c->cvode, consol__cvode_err, c)) != CV_SUCCESS) {
     what = "CVodeSetErrHandlerFn";
     goto fail_flag;
   }
+#endif
   if ((flag = CVodeInit(c->cvode, consol__rhs, 0.0, c->y)) != CV_SUCCESS) {
     what = "CVodeInit";
     goto fail_flag;

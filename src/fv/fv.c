@@ -41,6 +41,8 @@ struct fv_solver {
   double *h0, *hu0, *hv0, *hp0;
   double *nh, *nhu, *nhv, *nhp; /* stage results */
   double *tdef;              /* friction time deferred to the second half-step (s) */
+  /* primitives of wet cells, per stage: velocities, pore-pressure ratio, free surface z + H */
+  double *pu, *pv, *pp, *pe;
   /* limited slopes (differences per cell) */
   double *sxh, *sxe, *sxu, *sxv, *sxp, *syh, *sye, *syu, *syv, *syp;
   /* face fluxes: x-faces (i-1/2, j) at padded index of cell (i, j); y-faces (i, j-1/2) likewise */
@@ -73,6 +75,9 @@ static inline ptrdiff_t fv__P(const fv_solver *s, ptrdiff_t i, ptrdiff_t j)
 {
   return (j + FV_HALO) * s->W + (i + FV_HALO);
 }
+
+static inline double fv__max(double a, double b) { return a > b ? a : b; }
+static inline double fv__min(double a, double b) { return a < b ? a : b; }
 
 static inline double fv__minmod(double a, double b)
 {
@@ -109,8 +114,8 @@ static inline void fv__hll(double g, double hL, double uL, double tL, double pL,
     SL = uL - cL;
     SR = uL + 2.0 * cL;
   } else {
-    SL = fmin(uL - cL, uR - cR);
-    SR = fmax(uL + cL, uR + cR);
+    SL = fv__min(uL - cL, uR - cR);
+    SR = fv__max(uL + cL, uR + cR);
   }
   double qL = hL * uL, qR = hR * uR;
   double fL = qL * uL + 0.5 * g * hL * hL, fR = qR * uR + 0.5 * g * hR * hR;
@@ -133,7 +138,7 @@ static inline void fv__hll(double g, double hL, double uL, double tL, double pL,
 static void fv__free_all(fv_solver *s)
 {
   if (!s) return;
-  double **arrs[] = {&s->nh, &s->nhu, &s->nhv, &s->nhp, &s->tdef, &s->z, &s->zx, &s->zy, &s->gc, &s->cth, &s->h, &s->hu, &s->hv, &s->hp, &s->h0,
+  double **arrs[] = {&s->nh, &s->nhu, &s->nhv, &s->nhp, &s->tdef, &s->pu, &s->pv, &s->pp, &s->pe, &s->z, &s->zx, &s->zy, &s->gc, &s->cth, &s->h, &s->hu, &s->hv, &s->hp, &s->h0,
                      &s->hu0, &s->hv0, &s->hp0, &s->sxh, &s->sxe, &s->sxu, &s->sxv, &s->sxp, &s->syh,
                      &s->sye, &s->syu, &s->syv, &s->syp, &s->fxh, &s->fxuL, &s->fxuR, &s->fxv,
                      &s->fxp, &s->fyh, &s->fyvL, &s->fyvR, &s->fyu, &s->fyp, &s->row_sum,
@@ -201,7 +206,7 @@ ro_status fv_create(fv_solver **out, const ro_case *c, const terrain *t, const r
 
   ptrdiff_t np = s->W * (s->ny + 2 * FV_HALO);
   ptrdiff_t nc = s->nx * s->ny;
-  double **padded[] = {&s->nh, &s->nhu, &s->nhv, &s->nhp, &s->tdef, &s->z, &s->zx, &s->zy, &s->gc, &s->cth, &s->h, &s->hu, &s->hv, &s->hp,
+  double **padded[] = {&s->nh, &s->nhu, &s->nhv, &s->nhp, &s->tdef, &s->pu, &s->pv, &s->pp, &s->pe, &s->z, &s->zx, &s->zy, &s->gc, &s->cth, &s->h, &s->hu, &s->hv, &s->hp,
                        &s->h0, &s->hu0, &s->hv0, &s->hp0, &s->sxh, &s->sxe, &s->sxu, &s->sxv,
                        &s->sxp, &s->syh, &s->sye, &s->syu, &s->syv, &s->syp, &s->fxh, &s->fxuL,
                        &s->fxuR, &s->fxv, &s->fxp, &s->fyh, &s->fyvL, &s->fyvR, &s->fyu, &s->fyp};
@@ -251,7 +256,7 @@ ro_status fv_create(fv_solver **out, const ro_case *c, const terrain *t, const r
       }
     }
   /* Depth that counts as "reached" for the front and the runout: 1 % of the largest release depth. */
-  s->h_front = fmax(s->h_dry, 0.01 * hmax);
+  s->h_front = fv__max(s->h_dry, 0.01 * hmax);
   double v0 = 0.0;
   for (ptrdiff_t j = 0; j < s->ny; ++j)
     for (ptrdiff_t i = 0; i < s->nx; ++i) v0 += s->h[fv__P(s, i, j)];
@@ -325,41 +330,56 @@ static void fv__ranges(fv_solver *s)
 
 /* ---------------------------------------------------------------- reconstruction */
 
+/* Primitives of the wet cells of the active region, then their limited slopes. Dry cells have zero
+ * velocity and slopes; a dry neighbour enters the slopes with u = v = 0, e = z + H, P = the cell's. */
 static void fv__slopes(fv_solver *s)
 {
   const limiter_kind lim = s->limiter;
   const ptrdiff_t W = s->W;
+  const double hdry = s->h_dry;
+#pragma omp parallel for schedule(static)
+  for (ptrdiff_t j = 0; j < s->ny; ++j)
+    for (ptrdiff_t i = s->lo[j]; i <= s->hi[j]; ++i) {
+      ptrdiff_t p = fv__P(s, i, j);
+      double h = s->h[p];
+      s->pe[p] = h + s->z[p];
+      if (h > hdry) {
+        double ih = 1.0 / h;
+        s->pu[p] = s->hu[p] * ih;
+        s->pv[p] = s->hv[p] * ih;
+        s->pp[p] = s->hp[p] * ih;
+      } else {
+        s->pu[p] = s->pv[p] = s->pp[p] = 0.0;
+      }
+    }
 #pragma omp parallel for schedule(static)
   for (ptrdiff_t j = 0; j < s->ny; ++j) {
     for (ptrdiff_t i = s->lo[j]; i <= s->hi[j]; ++i) {
       ptrdiff_t p = fv__P(s, i, j);
       double h = s->h[p];
-      if (s->order < 2 || h <= s->h_dry || s->kind[p] != TERRAIN_INSIDE) {
+      if (s->order < 2 || h <= hdry || s->kind[p] != TERRAIN_INSIDE) {
         s->sxh[p] = s->sxe[p] = s->sxu[p] = s->sxv[p] = s->sxp[p] = 0.0;
         s->syh[p] = s->sye[p] = s->syu[p] = s->syv[p] = s->syp[p] = 0.0;
         continue;
       }
-      double u = s->hu[p] / h, v = s->hv[p] / h, pr = s->hp[p] / h, e = h + s->z[p];
-      ptrdiff_t nb[4] = {p - 1, p + 1, p - W, p + W};
+      const double u = s->pu[p], v = s->pv[p], pr = s->pp[p], e = s->pe[p];
+      const ptrdiff_t nb[4] = {p - 1, p + 1, p - W, p + W};
       double dh[4], de[4], du[4], dv[4], dp[4];
       for (int q = 0; q < 4; ++q) {
-        ptrdiff_t k = nb[q];
-        double sign = (q & 1) ? 1.0 : -1.0; /* difference (neighbour - cell), oriented */
+        const ptrdiff_t k = nb[q];
+        const double sign = (q & 1) ? 1.0 : -1.0; /* backward: cell - left; forward: right - cell */
         if (s->kind[k] != TERRAIN_INSIDE) {
           dh[q] = de[q] = du[q] = dv[q] = dp[q] = 0.0;
           continue;
         }
-        double hk = s->h[k];
-        double uk = hk > s->h_dry ? s->hu[k] / hk : 0.0;
-        double vk = hk > s->h_dry ? s->hv[k] / hk : 0.0;
-        double pk = hk > s->h_dry ? s->hp[k] / hk : pr;
+        const double hk = s->h[k];
+        const int wet = hk > hdry;
         dh[q] = sign * (hk - h);
-        de[q] = sign * (hk + s->z[k] - e);
-        du[q] = sign * (uk - u);
-        dv[q] = sign * (vk - v);
-        dp[q] = sign * (pk - pr);
+        de[q] = sign * ((wet ? s->pe[k] : hk + s->z[k]) - e);
+        du[q] = sign * ((wet ? s->pu[k] : 0.0) - u);
+        dv[q] = sign * ((wet ? s->pv[k] : 0.0) - v);
+        dp[q] = sign * ((wet ? s->pp[k] : pr) - pr);
       }
-      /* backward difference = -(left - cell) = cell - left: dh[0] holds -(h_left - h) */
       s->sxh[p] = fv__limit(lim, dh[0], dh[1]);
       s->sxe[p] = fv__limit(lim, de[0], de[1]);
       s->sxu[p] = fv__limit(lim, du[0], du[1]);
@@ -383,7 +403,7 @@ typedef struct {
 static inline fv__face fv__face_value(const fv_solver *s, ptrdiff_t p, int d, double sgn)
 {
   fv__face f;
-  double h = s->h[p];
+  const double h = s->h[p];
   if (h <= s->h_dry) {
     f.h = h > 0.0 ? h : 0.0;
     f.e = s->z[p] + f.h;
@@ -391,20 +411,19 @@ static inline fv__face fv__face_value(const fv_solver *s, ptrdiff_t p, int d, do
     f.p = 0.0;
     return f;
   }
-  double u = s->hu[p] / h, v = s->hv[p] / h, pr = s->hp[p] / h;
   const double half = 0.5 * sgn;
   if (d == 0) {
     f.h = h + half * s->sxh[p];
-    f.e = h + s->z[p] + half * s->sxe[p];
-    f.u = u + half * s->sxu[p];
-    f.v = v + half * s->sxv[p];
-    f.p = pr + half * s->sxp[p];
+    f.e = s->pe[p] + half * s->sxe[p];
+    f.u = s->pu[p] + half * s->sxu[p];
+    f.v = s->pv[p] + half * s->sxv[p];
+    f.p = s->pp[p] + half * s->sxp[p];
   } else {
     f.h = h + half * s->syh[p];
-    f.e = h + s->z[p] + half * s->sye[p];
-    f.u = u + half * s->syu[p];
-    f.v = v + half * s->syv[p];
-    f.p = pr + half * s->syp[p];
+    f.e = s->pe[p] + half * s->sye[p];
+    f.u = s->pu[p] + half * s->syu[p];
+    f.v = s->pv[p] + half * s->syv[p];
+    f.p = s->pp[p] + half * s->syp[p];
   }
   if (f.h < 0.0) f.h = 0.0;
   return f;
@@ -427,8 +446,8 @@ static inline double fv__face_flux(const fv_solver *s, ptrdiff_t a, ptrdiff_t b,
     if (s->h[a] <= s->h_dry && s->h[b] <= s->h_dry) return 0.0;
     fv__face L = fv__face_value(s, a, d, 1.0), R = fv__face_value(s, b, d, -1.0);
     double g = 0.5 * (s->gc[a] + s->gc[b]);
-    double zL = L.e - L.h, zR = R.e - R.h, zf = fmax(zL, zR);
-    double hL = fmax(0.0, L.e - zf), hR = fmax(0.0, R.e - zf);
+    double zL = L.e - L.h, zR = R.e - R.h, zf = fv__max(zL, zR);
+    double hL = fv__max(0.0, L.e - zf), hR = fv__max(0.0, R.e - zf);
     double unL = d == 0 ? L.u : L.v, utL = d == 0 ? L.v : L.u;
     double unR = d == 0 ? R.u : R.v, utR = d == 0 ? R.v : R.u;
     double fn;
@@ -608,13 +627,13 @@ static inline void fv__rates(const fv_solver *s, ptrdiff_t p, unsigned skip, dou
   if (h > s->h_dry && s->order >= 2) {
     /* centred bed source of the second-order hydrostatic reconstruction, with the face gravities
      * (the terms cancel the face corrections exactly for water at rest) */
-    double hW = fmax(0.0, h - 0.5 * s->sxh[p]), hE = fmax(0.0, h + 0.5 * s->sxh[p]);
+    double hW = fv__max(0.0, h - 0.5 * s->sxh[p]), hE = fv__max(0.0, h + 0.5 * s->sxh[p]);
     double zW = (h + s->z[p] - 0.5 * s->sxe[p]) - (h - 0.5 * s->sxh[p]);
     double zE = (h + s->z[p] + 0.5 * s->sxe[p]) - (h + 0.5 * s->sxh[p]);
     double gW = s->kind[p - 1] == TERRAIN_INSIDE ? 0.5 * (s->gc[p - 1] + s->gc[p]) : s->gc[p];
     double gE = s->kind[p + 1] == TERRAIN_INSIDE ? 0.5 * (s->gc[p + 1] + s->gc[p]) : s->gc[p];
     du += (-0.5 * (gW + gE) * 0.5 * (hW + hE) * (zE - zW) + 0.25 * (gE - gW) * (hE * hE + hW * hW)) * idx;
-    double hS = fmax(0.0, h - 0.5 * s->syh[p]), hN = fmax(0.0, h + 0.5 * s->syh[p]);
+    double hS = fv__max(0.0, h - 0.5 * s->syh[p]), hN = fv__max(0.0, h + 0.5 * s->syh[p]);
     double zS = (h + s->z[p] - 0.5 * s->sye[p]) - (h - 0.5 * s->syh[p]);
     double zN = (h + s->z[p] + 0.5 * s->sye[p]) - (h + 0.5 * s->syh[p]);
     double gS = s->kind[p - W] == TERRAIN_INSIDE ? 0.5 * (s->gc[p - W] + s->gc[p]) : s->gc[p];
@@ -833,7 +852,9 @@ ro_status fv_step(fv_solver *s, double dt_limit, double *dt_taken)
       ptrdiff_t p = fv__P(s, i, j);
       double h = s->h[p];
       int bad = !isfinite(h) || !isfinite(s->hu[p]) || !isfinite(s->hv[p]);
-      if (!bad && h > s->h_dry && hypot(s->hu[p], s->hv[p]) > FV_MAX_SPEED * h) bad = 2;
+      if (!bad && h > s->h_dry &&
+          s->hu[p] * s->hu[p] + s->hv[p] * s->hv[p] > FV_MAX_SPEED * FV_MAX_SPEED * h * h)
+        bad = 2;
       if (bad)
         return ro_error(RO_EUNSTABLE,
                         "fv: the solution became unstable at t = %.6g s (step %ld, dt = %.3g s) in "
