@@ -23,6 +23,9 @@ src_librunout_la_SOURCES = \
 	src/common/erosion.c src/common/erosion.h \
 	src/common/version.c src/common/version.h \
 	src/fv/fv.c src/fv/fv.h \
+	src/sph/sph.c src/sph/sph.h \
+	src/sph/kernel.c src/sph/kernel.h \
+	src/sph/neighbours.c src/sph/neighbours.h \
 	src/run.c src/run.h
 src_librunout_la_LIBADD = $(RO_LIBS)
 
@@ -37,7 +40,8 @@ TEST_CPPFLAGS = $(AM_CPPFLAGS) $(CMOCKA_CFLAGS) -I$(top_srcdir)/tests \
 TEST_LIBS = src/librunout.la $(CMOCKA_LIBS) $(RO_LIBS)
 
 check_PROGRAMS = tests/test_caseio tests/test_terrain tests/test_release tests/test_output \
-	tests/test_rheology tests/test_fv tests/test_drag tests/test_consol tests/test_erosion
+	tests/test_rheology tests/test_fv tests/test_drag tests/test_consol tests/test_erosion \
+	tests/test_sph
 tests_test_caseio_SOURCES = tests/test_caseio.c tests/testutil.h
 tests_test_caseio_CPPFLAGS = $(TEST_CPPFLAGS)
 tests_test_caseio_LDADD = $(TEST_LIBS)
@@ -66,6 +70,10 @@ tests_test_consol_LDADD = $(TEST_LIBS)
 tests_test_erosion_SOURCES = tests/test_erosion.c tests/testutil.h
 tests_test_erosion_CPPFLAGS = $(TEST_CPPFLAGS)
 tests_test_erosion_LDADD = $(TEST_LIBS)
+
+tests_test_sph_SOURCES = tests/test_sph.c tests/testutil.h
+tests_test_sph_CPPFLAGS = $(TEST_CPPFLAGS)
+tests_test_sph_LDADD = $(TEST_LIBS)
 
 TESTS = $(check_PROGRAMS) tests/test_cli.sh
 

@@ -1,0 +1,2 @@
+/* kernel.c -- placeholder until the module lands. */
+#include "kernel.h"

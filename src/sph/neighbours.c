@@ -1,0 +1,2 @@
+/* neighbours.c -- placeholder until the module lands. */
+#include "neighbours.h"

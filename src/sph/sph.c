@@ -1,0 +1,2 @@
+/* sph.c -- placeholder until the module lands. */
+#include "sph.h"
