@@ -357,6 +357,204 @@ static void t_erosion_slab(void **state)
   sim_close(&s);
 }
 
+/* ------------------------------------------------------------------ two phases */
+
+/* Mean of field f over the cells whose centres lie in [a, b] (1-D runs along x). */
+static double window_mean(const sim *s, const double *f, double a, double b)
+{
+  double sum = 0.0;
+  int n = 0;
+  for (ptrdiff_t i = 0; i < s->t.grid.nx; ++i) {
+    double x = ro_grid_xc(&s->t.grid, i);
+    if (x >= a && x <= b) {
+      sum += f[i];
+      ++n;
+    }
+  }
+  return n ? sum / n : NAN;
+}
+
+static const char *riemann_case =
+    "[terrain]\ntype = plane\nslope_deg = 0\nnx = 1000\nny = 1\ndx = 0.02\nx0 = -10\nboundary = wall\n"
+    "[release]\ntype = box\nx_min = -11\nx_max = 11\ny_min = -1\ny_max = 1e6\ndepth = 1\n"
+    "[material]\nrho_s = 2000\nrho_w = 1000\n[rheology]\nlaw = none\n"
+    "[drag]\nlaw = anderson\nv_t = 1e-9\nm = 1\n"
+    "[solver]\nphases = 2\nslope_correction = false\nh_dry = 1e-10\n";
+
+/* Strong drag (V_T -> 0), tan(phi) = 0, no excess pore pressure: the phases move together and the
+ * mixture is shallow water with an advected density (REFERENCES.md 4). Star states within 1 %. */
+static void riemann(double hl, double hr, const double win[4], double hls, double hrs, double us)
+{
+  sim s;
+  sim_open(&s, riemann_case);
+  ptrdiff_t n = ro_grid_size(&s.t.grid);
+  s.r.porosity_cell = malloc((size_t)n * sizeof(double));
+  for (ptrdiff_t i = 0; i < n; ++i) {
+    int left = ro_grid_xc(&s.t.grid, i) < 0.0;
+    s.r.porosity_cell[i] = left ? 0.69 : 0.39;
+    s.r.depth[i] = left ? hl : hr;
+  }
+  sim_start(&s);
+  output_diag d0;
+  fv_diag(s.fv, &d0);
+  sim_run(&s, 1.0);
+  output_frame fr;
+  fv_frame(s.fv, &fr);
+  double hL = window_mean(&s, fr.depth, win[0], win[1]), hR = window_mean(&s, fr.depth, win[2], win[3]);
+  double uL = window_mean(&s, fr.velocity_x, win[0], win[1]), uR = window_mean(&s, fr.velocity_x, win[2], win[3]);
+  double slip = 0.0;
+  for (ptrdiff_t i = 0; i < n; ++i)
+    if (fr.depth_solid[i] > 1e-6 && fr.depth_fluid[i] > 1e-6)
+      slip = fmax(slip, fabs(fr.velocity_solid_x[i] - fr.velocity_fluid_x[i]));
+  output_diag d;
+  fv_diag(s.fv, &d);
+  print_message("strong drag h_L = %g, h_R = %g at 1 s: h_L* %.5f (exact %.6f, %+.2e), h_R* %.5f (exact %.6f, "
+                "%+.2e), u* %.5f / %.5f (exact %.6f), max slip %.1e m/s, mass error %.1e\n",
+                hl, hr, hL, hls, (hL - hls) / hls, hR, hrs, (hR - hrs) / hrs, uL, uR, us, slip,
+                d.mass_error);
+  /* REFERENCES.md 4 asks for 1 %; measured about 1e-5 at dx = 2 cm */
+  assert_close(hL, hls, 1e-3, 0.0);
+  assert_close(hR, hrs, 1e-3, 0.0);
+  assert_close(uL, us, 1e-3, 0.0);
+  assert_close(uR, us, 1e-3, 0.0);
+  assert_true(slip < 1e-6);
+  assert_true(fabs(d.mass_error) < 1e-13);
+  sim_close(&s);
+}
+
+static void t_two_phase_strong_drag(void **state)
+{
+  (void)state;
+  /* left shock -3.25445 m/s, contact u* = -0.161448, right rarefaction 2.88992 .. 3.13209 m/s */
+  const double wa[4] = {-2.8, -0.6, 0.3, 2.5};
+  riemann(1.0, 1.0, wa, 1.052198, 0.949118, -0.161448);
+  /* left rarefaction -4.42945 .. -2.76745 m/s, contact u* = 1.108, right shock 4.01605 m/s */
+  const double wb[4] = {-2.4, 0.7, 1.5, 3.6};
+  riemann(2.0, 1.0, wb, 1.530998, 1.381012, 1.108000);
+}
+
+/* Zero drag, the solid held by friction (tan(phi) = 19, seed 000's limit case): the water runs off a
+ * uniform solid layer as the Ritter dam break; the solid does not move at all. */
+static double two_phase_ritter_l1(int nx)
+{
+  char text[1024];
+  snprintf(text, sizeof text,
+           "[terrain]\ntype = plane\nslope_deg = 0\nnx = %d\nny = 1\ndx = %.17g\nboundary = wall\n"
+           "[release]\ntype = box\nx_min = -1\nx_max = 20\ny_min = -1\ny_max = 1e6\ndepth = 1\n"
+           "[material]\nrho_s = 2000\nrho_w = 1000\n[rheology]\nlaw = coulomb\ntan_phi = 19\n"
+           "[solver]\nphases = 2\nslope_correction = false\nh_dry = 1e-10\nt_end = 6\n",
+           nx, 10.0 / nx);
+  sim s;
+  sim_open(&s, text);
+  s.r.porosity_cell = malloc((size_t)nx * sizeof(double));
+  const double hs = 0.01;
+  for (ptrdiff_t i = 0; i < nx; ++i) {
+    double hw = ro_grid_xc(&s.t.grid, i) < 5.0 ? 0.005 : 0.0;
+    s.r.depth[i] = hs + hw;
+    s.r.porosity_cell[i] = hw / (hs + hw);
+  }
+  sim_start(&s);
+  sim_run(&s, 6.0);
+  output_frame fr;
+  fv_frame(s.fv, &fr);
+  double err = 0.0, dx = 10.0 / nx, ds = 0.0, us = 0.0;
+  for (ptrdiff_t i = 0; i < nx; ++i) {
+    double h, u;
+    exact_ritter((i + 0.5) * dx, 6.0, 5.0, 0.005, G, &h, &u);
+    err += fabs(fr.depth_fluid[i] - h) * dx;
+    ds = fmax(ds, fabs(fr.depth_solid[i] - hs));
+    us = fmax(us, fabs(fr.velocity_solid_x[i]));
+  }
+  err /= 10.0;
+  print_message("zero drag, solid held, nx %d: water L1 error %.3e m against Ritter; solid: max |h_s - h_s0| "
+                "%.1e m, max |u_s| %.1e m/s\n", nx, err, ds, us);
+  assert_true(ds < 1e-15 && us == 0.0);
+  sim_close(&s);
+  return err;
+}
+
+static void t_two_phase_ritter(void **state)
+{
+  (void)state;
+  const double n[3] = {100, 200, 400};
+  double e[3];
+  for (int k = 0; k < 3; ++k) e[k] = two_phase_ritter_l1((int)n[k]);
+  double p = fit_order(n, e, 3);
+  print_message("zero drag: observed order %.3f (the wave-speed bound of the coupled system uses the total "
+                "depth, so the water is resolved with more diffusion than alone)\n", p);
+  assert_true(e[1] < 2.0e-5); /* one-phase solver: 8.2e-6 */
+  assert_true(p > 0.8);
+}
+
+static const char *saturated_case =
+    "[terrain]\ntype = plane\nslope_deg = %g\nnx = 200\nny = 3\ndx = 1\nz0 = 100\nboundary = open\n"
+    "[release]\ntype = box\nx_min = -1\nx_max = 1e6\ny_min = -1\ny_max = 1e6\ndepth = 2\nporosity = 0.4\n"
+    "[material]\nrho_s = 2000\nrho_w = 1000\n[rheology]\nlaw = coulomb\ntan_phi = 1\n"
+    "[drag]\nlaw = darcy\nconductivity = 1e-3\n[solver]\nphases = 2\n";
+
+/* A saturated mass on a slope below its drained effective friction angle (tan = 0.375 here,
+ * REFERENCES.md 2) stays at rest while its water seeps downhill at the Darcy velocity
+ * k sin(theta) cos(theta) / n; above that angle it moves. */
+static void t_two_phase_saturated_slope(void **state)
+{
+  (void)state;
+  char text[1024];
+  const double th = 15.0 * M_PI / 180.0;
+  snprintf(text, sizeof text, saturated_case, 15.0);
+  sim s;
+  sim_open(&s, text);
+  sim_start(&s);
+  sim_run(&s, 20.0);
+  output_frame fr;
+  fv_frame(s.fv, &fr);
+  double ds = 0.0, us = 0.0;
+  for (ptrdiff_t k = 0; k < 600; ++k) {
+    ds = fmax(ds, fabs(fr.depth_solid[k] - 1.2));
+    us = fmax(us, hypot(fr.velocity_solid_x[k], fr.velocity_solid_y[k]));
+  }
+  double uw = fr.velocity_fluid_x[200 + 100], ue = 1e-3 * sin(th) * cos(th) / 0.4;
+  print_message("saturated mass on 15 deg (drained friction 20.6 deg): solid max |dh_s| %.1e m, max |u_s| "
+                "%.1e m/s; seepage %.4e m/s (Darcy %.4e, %+.1e)\n", ds, us, uw, ue, (uw - ue) / ue);
+  assert_true(ds == 0.0 && us == 0.0);
+  assert_close(uw, ue, 1e-3, 0.0);
+  sim_close(&s);
+
+  snprintf(text, sizeof text, saturated_case, 25.0);
+  sim_open(&s, text);
+  sim_start(&s);
+  sim_run(&s, 2.0);
+  fv_frame(s.fv, &fr);
+  print_message("on 25 deg: solid speed %.3f m/s at 2 s\n", fr.velocity_solid_x[300]);
+  assert_true(fr.velocity_solid_x[300] > 0.5);
+  sim_close(&s);
+}
+
+/* Both phases' masses to round-off over a long two-phase run with wet/dry fronts and drag. */
+static void t_two_phase_conservation(void **state)
+{
+  (void)state;
+  sim s;
+  sim_open(&s, "[terrain]\ntype = plane_flat\nslope_deg = 25\nslope_length = 60\nnx = 150\nny = 60\n"
+               "dx = 1\nz0 = 50\nboundary = wall\n"
+               "[release]\ntype = ellipse\nxc = 15\nyc = 30\nrx = 10\nry = 8\ndepth = 3\nporosity = 0.5\n"
+               "pore_pressure = 0.5\n[material]\nrho_s = 2000\nrho_w = 1000\n"
+               "[rheology]\nlaw = voellmy\ntan_phi = 0.4\nxi = 400\n"
+               "[drag]\nlaw = anderson\nv_t = 1e-2\nm = 1\n[solver]\nphases = 2\n");
+  sim_start(&s);
+  double vs0 = fv_phase_volume(s.fv, 0), vw0 = fv_phase_volume(s.fv, 1);
+  sim_run(&s, 30.0);
+  double vs = fv_phase_volume(s.fv, 0), vw = fv_phase_volume(s.fv, 1);
+  output_diag d;
+  fv_diag(s.fv, &d);
+  print_message("two phases, 30 s, %ld steps: solid %.3e, water %.3e relative mass change; front %.1f m\n",
+                fv_steps(s.fv), (vs - vs0) / vs0, (vw - vw0) / vw0, d.front_position);
+  assert_true(fabs(vs - vs0) < 1e-13 * vs0);
+  assert_true(fabs(vw - vw0) < 1e-13 * vw0);
+  assert_true(fabs(d.mass_error) < 1e-13);
+  assert_true(d.front_position > 40.0); /* it did move */
+  sim_close(&s);
+}
+
 /* ------------------------------------------------------------------ conservation, threads */
 
 static const char *spread_case =
@@ -440,6 +638,10 @@ int main(void)
       cmocka_unit_test(t_voellmy_slab),
       cmocka_unit_test(t_erosion_slab),
       cmocka_unit_test(t_mass_conservation),
+      cmocka_unit_test(t_two_phase_strong_drag),
+      cmocka_unit_test(t_two_phase_ritter),
+      cmocka_unit_test(t_two_phase_saturated_slope),
+      cmocka_unit_test(t_two_phase_conservation),
       cmocka_unit_test(t_thread_independence),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

@@ -153,5 +153,6 @@ void release_clean(release *r)
 {
   if (!r) return;
   free(r->depth);
+  free(r->porosity_cell);
   memset(r, 0, sizeof *r);
 }

@@ -10,6 +10,7 @@
 typedef struct {
   double *depth;          /* initial vertical depth (m) per cell of the terrain grid; 0 on walls */
   double porosity;        /* initial porosity (-) */
+  double *porosity_cell;  /* per-cell initial porosity (-), or NULL for the uniform `porosity` */
   double pore_pressure;   /* initial relative basal excess pore pressure (-) */
   double volume;          /* total initial volume (m^3) */
 } release;

@@ -1,17 +1,21 @@
-/* fv.c -- finite-volume shallow-flow solver (see fv.h and docs/numerics.md).
+/* fv.c -- finite-volume shallow-flow solver, one phase (mixture) or two phases (solid + water);
+ * see fv.h, docs/model.md (the equations) and docs/numerics.md (the scheme).
  *
- * Unknowns per cell (vertical depth frame, horizontal coordinates): H, HU, HV and HP, where P is the
- * relative basal excess pore pressure carried with the mass. The momentum equations are
- *   d(HU)/dt + div(HU U) + d(g_c H^2 / 2)/dx = -g_c H dz/dx + (H^2 / 2) dg_c/dx - T_x / rho
- * with g_c = g cos^2(theta) when the slope correction is on (g otherwise), and T the horizontal
- * projection of the basal stress of rheology.c (docs/model.md). */
+ * Phase 0 is the mixture (one-phase runs) or the solid skeleton (two-phase runs), phase 1 the pore
+ * water. Per cell and phase: depth h_a, momentum h_a u_a, h_a v_a (vertical depth, horizontal
+ * velocity); phase 0 also carries h_0 P, P the relative basal excess pore pressure. With
+ * r = rho_w / rho_s (0 in one-phase runs), g_c = g cos^2(theta) (docs/model.md):
+ *   solid:  d(h0 u0)/dt + div(h0 u0 u0) + grad(g_c h0^2/2 + (1-r) g_c h0 h1/2)
+ *             = -g_c h0 grad(z) - r g_c h0 grad(h1) + (variable-g_c terms) + (R - T0) / rho_s
+ *   water:  d(h1 u1)/dt + div(h1 u1 u1) + grad(g_c h1^2/2) = -g_c h1 grad(z + h0) + ... - R / rho_w
+ * with the drag R and the basal stress T0 applied by Strang splitting. */
 #include "fv.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <stdio.h>
 
+#include "drag.h"
 #include "erosion.h"
 #include "rheology.h"
 
@@ -20,6 +24,7 @@
 /* A depth-averaged speed above this is taken as a sign of instability (m/s). */
 #define FV_MAX_SPEED 1000.0
 #define FV_MAX_SPEED_TEXT "1000"
+#define FV_NPH 2
 
 struct fv_solver {
   /* parameters */
@@ -29,44 +34,51 @@ struct fv_solver {
   int order;
   limiter_kind limiter;
   int slope_correction;
+  int nph;                   /* 1: mixture; 2: solid (phase 0) and water (phase 1) */
   rheo_params rheo;
-  int has_yield;             /* the law has a yield stress: static friction lock on */
-  double rho_s, rho_w, n, rho; /* grains, fluid, porosity, mixture density */
+  int has_yield;             /* the law has a yield stress: static friction lock on (phase 0) */
+  drag_params drag;
+  double rho_s, rho_w, n0, rho; /* grains, fluid, release porosity, release mixture density */
+  double rho_ph[FV_NPH];     /* density of each phase's momentum: rho (one phase) or rho_s, rho_w */
+  double r;                  /* rho_w / rho_s in two-phase runs, 0 in one-phase runs */
   double x0, y0;
   /* geometry (padded) */
   unsigned char *kind;       /* TERRAIN_* per cell; ghosts take the boundary kind */
   double *z, *zx, *zy, *gc, *cth;
-  /* state (padded) and the step-start copy */
-  double *h, *hu, *hv, *hp;
-  double *h0, *hu0, *hv0, *hp0;
-  double *nh, *nhu, *nhv, *nhp; /* stage results */
-  double *tdef;              /* friction time deferred to the second half-step (s) */
-  /* primitives of wet cells, per stage: velocities, pore-pressure ratio, free surface z + H */
-  double *pu, *pv, *pp, *pe;
-  /* limited slopes (differences per cell) */
-  double *sxh, *sxe, *sxu, *sxv, *sxp, *syh, *sye, *syu, *syv, *syp;
-  /* face fluxes: x-faces (i-1/2, j) at padded index of cell (i, j); y-faces (i, j-1/2) likewise */
-  double *fxh, *fxuL, *fxuR, *fxv, *fxp;
-  double *fyh, *fyvL, *fyvR, *fyu, *fyp;
-  unsigned char *held;       /* cells held at rest by friction in the current stage */
+  /* state (padded) per phase; the step-start copy; the stage results */
+  double *h[FV_NPH], *hu[FV_NPH], *hv[FV_NPH], *hp;
+  double *h0[FV_NPH], *hu0[FV_NPH], *hv0[FV_NPH], *hp0;
+  double *nh[FV_NPH], *nhu[FV_NPH], *nhv[FV_NPH], *nhp;
+  double *tdef;              /* one phase: friction time deferred to the second half-step (s) */
+  /* primitives of wet phases, per stage; pe = z + h0 + h1, the total free surface */
+  double *pu[FV_NPH], *pv[FV_NPH], *pp, *pe;
+  /* limited slopes (differences per cell): depths, surface, velocities, pore-pressure ratio */
+  double *sxh[FV_NPH], *sxu[FV_NPH], *sxv[FV_NPH], *sxe, *sxp;
+  double *syh[FV_NPH], *syu[FV_NPH], *syv[FV_NPH], *sye, *syp;
+  /* face fluxes per phase: x-faces (i-1/2, j) at the padded index of cell (i, j); y-faces likewise.
+   * fxuL / fxuR: normal momentum as the low / high side cell sees it. */
+  double *fxh[FV_NPH], *fxuL[FV_NPH], *fxuR[FV_NPH], *fxv[FV_NPH], *fxp;
+  double *fyh[FV_NPH], *fyvL[FV_NPH], *fyvR[FV_NPH], *fyu[FV_NPH], *fyp;
+  unsigned char *held;       /* cells whose phase 0 friction holds at rest in the current stage */
   /* active rows */
   ptrdiff_t *lo, *hi;        /* per row j: update range [lo, hi] (hi < lo: inactive) */
   ptrdiff_t *wlo, *whi;      /* per row: wet range */
   double *row_sum;           /* per-row partial sums (deterministic reductions) */
   double *row_sum2;
-  /* bookkeeping */
+  /* bookkeeping, per phase */
   double t;
   long steps;
-  double cell_updates;       /* cells touched by the steps so far (active region, each stage pair) */
-  double volume0, outflow, clipped;
+  double cell_updates;       /* cells touched by the steps so far (the active region of each step) */
+  double volume0[FV_NPH], outflow[FV_NPH], eroded[FV_NPH];
+  double clipped;
   double x_top, y_top;       /* highest release cell */
   /* erosion (seed 003; Hungr's law through src/common/erosion) */
   erosion_params erosion;
   terrain bed;               /* private copy of the bed (z, kind) that erosion lowers */
   double *erodible;          /* erodible depth left per cell (compact), or NULL */
-  double eroded;             /* eroded volume so far (m^3) */
   /* compact output buffers */
   double *out_h, *out_u, *out_v, *out_p;
+  double *out_hs, *out_hw, *out_n, *out_us, *out_vs, *out_uw, *out_vw;
 };
 
 /* ---------------------------------------------------------------- small helpers */
@@ -96,58 +108,39 @@ static inline double fv__limit(limiter_kind k, double a, double b)
   return 0.0;
 }
 
-/* HLL flux normal to a face for states (h, un, ut, p) on both sides, gravity g at the face.
- * Tangential momentum and the pore-pressure tracer are upwinded with the mass flux. */
-static inline void fv__hll(double g, double hL, double uL, double tL, double pL, double hR, double uR,
-                           double tR, double pR, double *Fh, double *Fn, double *Ft, double *Fp)
+/* Total depth of cell p. */
+static inline double fv__htot(const fv_solver *s, ptrdiff_t p)
 {
-  if (hL <= 0.0 && hR <= 0.0) {
-    *Fh = *Fn = *Ft = *Fp = 0.0;
-    return;
-  }
-  double cL = sqrt(g * hL), cR = sqrt(g * hR);
-  double SL, SR;
-  if (hL <= 0.0) {
-    SL = uR - 2.0 * cR;
-    SR = uR + cR;
-  } else if (hR <= 0.0) {
-    SL = uL - cL;
-    SR = uL + 2.0 * cL;
-  } else {
-    SL = fv__min(uL - cL, uR - cR);
-    SR = fv__max(uL + cL, uR + cR);
-  }
-  double qL = hL * uL, qR = hR * uR;
-  double fL = qL * uL + 0.5 * g * hL * hL, fR = qR * uR + 0.5 * g * hR * hR;
-  double fh, fn;
-  if (SL >= 0.0) {
-    fh = qL; fn = fL;
-  } else if (SR <= 0.0) {
-    fh = qR; fn = fR;
-  } else {
-    double inv = 1.0 / (SR - SL);
-    fh = (SR * qL - SL * qR + SL * SR * (hR - hL)) * inv;
-    fn = (SR * fL - SL * fR + SL * SR * (qR - qL)) * inv;
-  }
-  *Fh = fh;
-  *Fn = fn;
-  *Ft = fh > 0.0 ? fh * tL : fh * tR;
-  *Fp = fh > 0.0 ? fh * pL : fh * pR;
+  return s->nph == 2 ? s->h[0][p] + s->h[1][p] : s->h[0][p];
+}
+
+/* Depth-integrated pressures divided by g (the phase momentum fluxes carry g Pi):
+ * phase 0: h0^2 / 2 + (1 - r) h0 h1 / 2; phase 1: h1^2 / 2. */
+static inline double fv__Pi(const fv_solver *s, int a, double h0, double h1)
+{
+  return a == 0 ? 0.5 * h0 * (h0 + (1.0 - s->r) * h1) : 0.5 * h1 * h1;
 }
 
 static void fv__free_all(fv_solver *s)
 {
   if (!s) return;
-  double **arrs[] = {&s->nh, &s->nhu, &s->nhv, &s->nhp, &s->tdef, &s->pu, &s->pv, &s->pp, &s->pe, &s->z, &s->zx, &s->zy, &s->gc, &s->cth, &s->h, &s->hu, &s->hv, &s->hp, &s->h0,
-                     &s->hu0, &s->hv0, &s->hp0, &s->sxh, &s->sxe, &s->sxu, &s->sxv, &s->sxp, &s->syh,
-                     &s->sye, &s->syu, &s->syv, &s->syp, &s->fxh, &s->fxuL, &s->fxuR, &s->fxv,
-                     &s->fxp, &s->fyh, &s->fyvL, &s->fyvR, &s->fyu, &s->fyp, &s->row_sum,
-                     &s->row_sum2, &s->out_h, &s->out_u, &s->out_v, &s->out_p};
-  for (size_t k = 0; k < sizeof arrs / sizeof arrs[0]; ++k) free(*arrs[k]);
+  for (int a = 0; a < FV_NPH; ++a) {
+    double *arrs[] = {s->h[a],    s->hu[a],   s->hv[a],   s->h0[a],  s->hu0[a],  s->hv0[a],
+                      s->nh[a],   s->nhu[a],  s->nhv[a],  s->pu[a],  s->pv[a],   s->sxh[a],
+                      s->sxu[a],  s->sxv[a],  s->syh[a],  s->syu[a], s->syv[a],  s->fxh[a],
+                      s->fxuL[a], s->fxuR[a], s->fxv[a],  s->fyh[a], s->fyvL[a], s->fyvR[a],
+                      s->fyu[a]};
+    for (size_t k = 0; k < sizeof arrs / sizeof arrs[0]; ++k) free(arrs[k]);
+  }
+  double *arrs[] = {s->hp,      s->hp0,     s->nhp,    s->tdef,   s->pp,     s->pe,
+                    s->sxe,     s->sxp,     s->sye,    s->syp,    s->fxp,    s->fyp,
+                    s->z,       s->zx,      s->zy,     s->gc,     s->cth,    s->row_sum,
+                    s->row_sum2, s->out_h,  s->out_u,  s->out_v,  s->out_p,  s->out_hs,
+                    s->out_hw,  s->out_n,   s->out_us, s->out_vs, s->out_uw, s->out_vw,
+                    s->erodible, s->bed.z};
+  for (size_t k = 0; k < sizeof arrs / sizeof arrs[0]; ++k) free(arrs[k]);
   free(s->kind);
   free(s->held);
-  free(s->erodible);
-  free(s->bed.z);
   free(s->bed.kind);
   free(s->lo);
   free(s->hi);
@@ -160,20 +153,32 @@ void fv_free(fv_solver *s) { fv__free_all(s); }
 
 double fv_time(const fv_solver *s) { return s->t; }
 double fv_cell_updates(const fv_solver *s) { return s->cell_updates; }
-double fv_eroded_volume(const fv_solver *s) { return s->eroded; }
+double fv_eroded_volume(const fv_solver *s) { return s->eroded[0] + s->eroded[1]; }
 long fv_steps(const fv_solver *s) { return s->steps; }
 double fv_density(const fv_solver *s) { return s->rho; }
+int fv_phases(const fv_solver *s) { return s->nph; }
 
 /* ---------------------------------------------------------------- set-up */
+
+static int fv__alloc(double **p, ptrdiff_t n)
+{
+  *p = calloc((size_t)n, sizeof(double));
+  return *p != NULL;
+}
 
 ro_status fv_create(fv_solver **out, const ro_case *c, const terrain *t, const release *r)
 {
   *out = NULL;
-  if (c->solver.phases != 1)
-    return ro_error(RO_EUNSUPPORTED, "[solver] phases = %d: the finite-volume solver of this version "
-                    "solves the one-phase mixture only (phases = 1)", c->solver.phases);
+  if (c->solver.phases != 1 && c->solver.phases != 2)
+    return ro_error(RO_EINPUT, "[solver] phases = %d: allowed 1 or 2", c->solver.phases);
   ro_status st = rheo_check(&c->rheology);
   if (st != RO_OK) return st;
+  if (c->solver.phases == 2) {
+    if (!(c->material.rho_w > 0.0) || !(c->material.rho_s > c->material.rho_w))
+      return ro_error(RO_EINPUT, "[material] rho_s = %g, rho_w = %g: a two-phase run needs "
+                      "rho_s > rho_w > 0", c->material.rho_s, c->material.rho_w);
+    if (c->drag.law != DRAG_NONE && (st = drag_check(&c->drag)) != RO_OK) return st;
+  }
 
   fv_solver *s = calloc(1, sizeof *s);
   if (!s) return ro_error(RO_ENOMEM, "fv: out of memory");
@@ -191,6 +196,7 @@ ro_status fv_create(fv_solver **out, const ro_case *c, const terrain *t, const r
   s->order = c->solver.order;
   s->limiter = c->solver.limiter;
   s->slope_correction = c->solver.slope_correction;
+  s->nph = (int)c->solver.phases;
   s->rheo = c->rheology;
   switch (s->rheo.law) {
   case RHEO_COULOMB:
@@ -199,25 +205,42 @@ ro_status fv_create(fv_solver **out, const ro_case *c, const terrain *t, const r
   case RHEO_BINGHAM: s->has_yield = s->rheo.tau_y > 0.0; break;
   default: s->has_yield = 0;
   }
+  s->drag = c->drag;
   s->rho_s = c->material.rho_s;
   s->rho_w = c->material.rho_w;
-  s->n = r->porosity;
-  s->rho = (1.0 - s->n) * s->rho_s + s->n * s->rho_w;
-
-  ptrdiff_t np = s->W * (s->ny + 2 * FV_HALO);
-  ptrdiff_t nc = s->nx * s->ny;
-  double **padded[] = {&s->nh, &s->nhu, &s->nhv, &s->nhp, &s->tdef, &s->pu, &s->pv, &s->pp, &s->pe, &s->z, &s->zx, &s->zy, &s->gc, &s->cth, &s->h, &s->hu, &s->hv, &s->hp,
-                       &s->h0, &s->hu0, &s->hv0, &s->hp0, &s->sxh, &s->sxe, &s->sxu, &s->sxv,
-                       &s->sxp, &s->syh, &s->sye, &s->syu, &s->syv, &s->syp, &s->fxh, &s->fxuL,
-                       &s->fxuR, &s->fxv, &s->fxp, &s->fyh, &s->fyvL, &s->fyvR, &s->fyu, &s->fyp};
-  for (size_t k = 0; k < sizeof padded / sizeof padded[0]; ++k) {
-    *padded[k] = calloc((size_t)np, sizeof(double));
-    if (!*padded[k]) goto fail_mem;
+  s->n0 = r->porosity;
+  s->rho = (1.0 - s->n0) * s->rho_s + s->n0 * s->rho_w;
+  if (s->nph == 2) {
+    s->r = s->rho_w / s->rho_s;
+    s->rho_ph[0] = s->rho_s;
+    s->rho_ph[1] = s->rho_w;
+  } else {
+    s->r = 0.0;
+    s->rho_ph[0] = s->rho;
   }
-  double **compact[] = {&s->out_h, &s->out_u, &s->out_v, &s->out_p};
-  for (size_t k = 0; k < sizeof compact / sizeof compact[0]; ++k) {
-    *compact[k] = calloc((size_t)nc, sizeof(double));
-    if (!*compact[k]) goto fail_mem;
+
+  const ptrdiff_t np = s->W * (s->ny + 2 * FV_HALO), nc = s->nx * s->ny;
+  int ok = 1;
+  for (int a = 0; a < s->nph; ++a) {
+    double **arrs[] = {&s->h[a],    &s->hu[a],   &s->hv[a],   &s->h0[a],  &s->hu0[a],  &s->hv0[a],
+                       &s->nh[a],   &s->nhu[a],  &s->nhv[a],  &s->pu[a],  &s->pv[a],   &s->sxh[a],
+                       &s->sxu[a],  &s->sxv[a],  &s->syh[a],  &s->syu[a], &s->syv[a],  &s->fxh[a],
+                       &s->fxuL[a], &s->fxuR[a], &s->fxv[a],  &s->fyh[a], &s->fyvL[a], &s->fyvR[a],
+                       &s->fyu[a]};
+    for (size_t k = 0; k < sizeof arrs / sizeof arrs[0]; ++k) ok = ok && fv__alloc(arrs[k], np);
+  }
+  {
+    double **arrs[] = {&s->hp,  &s->hp0, &s->nhp, &s->tdef, &s->pp, &s->pe, &s->sxe, &s->sxp,
+                       &s->sye, &s->syp, &s->fxp, &s->fyp,  &s->z,  &s->zx, &s->zy,  &s->gc,
+                       &s->cth};
+    for (size_t k = 0; k < sizeof arrs / sizeof arrs[0]; ++k) ok = ok && fv__alloc(arrs[k], np);
+    double **cmp[] = {&s->out_h, &s->out_u, &s->out_v, &s->out_p};
+    for (size_t k = 0; k < sizeof cmp / sizeof cmp[0]; ++k) ok = ok && fv__alloc(cmp[k], nc);
+    if (s->nph == 2) {
+      double **cmp2[] = {&s->out_hs, &s->out_hw, &s->out_n, &s->out_us, &s->out_vs, &s->out_uw, &s->out_vw};
+      for (size_t k = 0; k < sizeof cmp2 / sizeof cmp2[0]; ++k) ok = ok && fv__alloc(cmp2[k], nc);
+    }
+    ok = ok && fv__alloc(&s->row_sum, s->ny + 1) && fv__alloc(&s->row_sum2, s->ny + 1);
   }
   s->kind = malloc((size_t)np);
   s->held = calloc((size_t)np, 1);
@@ -225,10 +248,7 @@ ro_status fv_create(fv_solver **out, const ro_case *c, const terrain *t, const r
   s->hi = calloc((size_t)s->ny, sizeof(ptrdiff_t));
   s->wlo = calloc((size_t)s->ny, sizeof(ptrdiff_t));
   s->whi = calloc((size_t)s->ny, sizeof(ptrdiff_t));
-  s->row_sum = calloc((size_t)s->ny + 1, sizeof(double));
-  s->row_sum2 = calloc((size_t)s->ny + 1, sizeof(double));
-  if (!s->kind || !s->held || !s->lo || !s->hi || !s->wlo || !s->whi || !s->row_sum || !s->row_sum2)
-    goto fail_mem;
+  if (!ok || !s->kind || !s->held || !s->lo || !s->hi || !s->wlo || !s->whi) goto fail_mem;
 
   /* geometry: ghosts are walls or open per the outer boundary */
   memset(s->kind, t->boundary == BOUNDARY_OPEN ? TERRAIN_OPEN : TERRAIN_WALL, (size_t)np);
@@ -246,8 +266,14 @@ ro_status fv_create(fv_solver **out, const ro_case *c, const terrain *t, const r
       s->gc[p] = FV_G / q;
       s->cth[p] = 1.0 / sqrt(q);
       double d = (t->kind[k] == TERRAIN_INSIDE) ? r->depth[k] : 0.0;
-      s->h[p] = d;
-      s->hp[p] = d * r->pore_pressure;
+      if (s->nph == 2) {
+        const double n = r->porosity_cell ? r->porosity_cell[k] : r->porosity;
+        s->h[0][p] = (1.0 - n) * d;
+        s->h[1][p] = n * d;
+      } else {
+        s->h[0][p] = d;
+      }
+      s->hp[p] = s->h[0][p] * r->pore_pressure;
       if (d > hmax) hmax = d;
       if (d > 0.0 && t->z[k] + d > ztop) {
         ztop = t->z[k] + d;
@@ -257,10 +283,12 @@ ro_status fv_create(fv_solver **out, const ro_case *c, const terrain *t, const r
     }
   /* Depth that counts as "reached" for the front and the runout: 1 % of the largest release depth. */
   s->h_front = fv__max(s->h_dry, 0.01 * hmax);
-  double v0 = 0.0;
-  for (ptrdiff_t j = 0; j < s->ny; ++j)
-    for (ptrdiff_t i = 0; i < s->nx; ++i) v0 += s->h[fv__P(s, i, j)];
-  s->volume0 = v0 * s->dx * s->dy;
+  for (int a = 0; a < s->nph; ++a) {
+    double v0 = 0.0;
+    for (ptrdiff_t j = 0; j < s->ny; ++j)
+      for (ptrdiff_t i = 0; i < s->nx; ++i) v0 += s->h[a][fv__P(s, i, j)];
+    s->volume0[a] = v0 * s->dx * s->dy;
+  }
 
   s->erosion = c->erosion;
   if (s->erosion.law != EROSION_NONE) {
@@ -296,14 +324,13 @@ static void fv__ranges(fv_solver *s)
   const ptrdiff_t m = 3;
   for (ptrdiff_t j = 0; j < s->ny; ++j) {
     ptrdiff_t a = s->nx, b = -1;
-    const double *hr = s->h + fv__P(s, 0, j);
     for (ptrdiff_t i = 0; i < s->nx; ++i)
-      if (hr[i] > s->h_dry) {
+      if (fv__htot(s, fv__P(s, i, j)) > s->h_dry) {
         a = i;
         break;
       }
     for (ptrdiff_t i = s->nx - 1; i >= a; --i)
-      if (hr[i] > s->h_dry) {
+      if (fv__htot(s, fv__P(s, i, j)) > s->h_dry) {
         b = i;
         break;
       }
@@ -330,178 +357,311 @@ static void fv__ranges(fv_solver *s)
 
 /* ---------------------------------------------------------------- reconstruction */
 
-/* Primitives of the wet cells of the active region, then their limited slopes. Dry cells have zero
- * velocity and slopes; a dry neighbour enters the slopes with u = v = 0, e = z + H, P = the cell's. */
+/* Primitives of the wet phases of the active region, then the limited slopes of the depths, the
+ * total free surface, the velocities and the pore-pressure ratio. A dry phase has zero velocity and
+ * slopes; a dry neighbour enters with zero velocity. Walls and open cells give zero slopes. */
 static void fv__slopes(fv_solver *s)
 {
   const limiter_kind lim = s->limiter;
   const ptrdiff_t W = s->W;
   const double hdry = s->h_dry;
+  const int nph = s->nph;
 #pragma omp parallel for schedule(static)
   for (ptrdiff_t j = 0; j < s->ny; ++j)
     for (ptrdiff_t i = s->lo[j]; i <= s->hi[j]; ++i) {
       ptrdiff_t p = fv__P(s, i, j);
-      double h = s->h[p];
-      s->pe[p] = h + s->z[p];
-      if (h > hdry) {
-        double ih = 1.0 / h;
-        s->pu[p] = s->hu[p] * ih;
-        s->pv[p] = s->hv[p] * ih;
-        s->pp[p] = s->hp[p] * ih;
-      } else {
-        s->pu[p] = s->pv[p] = s->pp[p] = 0.0;
+      s->pe[p] = s->z[p] + fv__htot(s, p);
+      for (int a = 0; a < nph; ++a) {
+        double h = s->h[a][p];
+        if (h > hdry) {
+          double ih = 1.0 / h;
+          s->pu[a][p] = s->hu[a][p] * ih;
+          s->pv[a][p] = s->hv[a][p] * ih;
+        } else {
+          s->pu[a][p] = s->pv[a][p] = 0.0;
+        }
       }
+      s->pp[p] = s->h[0][p] > hdry ? s->hp[p] / s->h[0][p] : 0.0;
     }
 #pragma omp parallel for schedule(static)
   for (ptrdiff_t j = 0; j < s->ny; ++j) {
     for (ptrdiff_t i = s->lo[j]; i <= s->hi[j]; ++i) {
-      ptrdiff_t p = fv__P(s, i, j);
-      double h = s->h[p];
-      if (s->order < 2 || h <= hdry || s->kind[p] != TERRAIN_INSIDE) {
-        s->sxh[p] = s->sxe[p] = s->sxu[p] = s->sxv[p] = s->sxp[p] = 0.0;
-        s->syh[p] = s->sye[p] = s->syu[p] = s->syv[p] = s->syp[p] = 0.0;
-        continue;
-      }
-      const double u = s->pu[p], v = s->pv[p], pr = s->pp[p], e = s->pe[p];
+      const ptrdiff_t p = fv__P(s, i, j);
+      const double H = fv__htot(s, p);
+      const int flat = s->order < 2 || H <= hdry || s->kind[p] != TERRAIN_INSIDE;
       const ptrdiff_t nb[4] = {p - 1, p + 1, p - W, p + W};
-      double dh[4], de[4], du[4], dv[4], dp[4];
-      for (int q = 0; q < 4; ++q) {
-        const ptrdiff_t k = nb[q];
-        const double sign = (q & 1) ? 1.0 : -1.0; /* backward: cell - left; forward: right - cell */
-        if (s->kind[k] != TERRAIN_INSIDE) {
-          dh[q] = de[q] = du[q] = dv[q] = dp[q] = 0.0;
+      int in[4];
+      for (int q = 0; q < 4; ++q) in[q] = !flat && s->kind[nb[q]] == TERRAIN_INSIDE;
+      /* free surface */
+      {
+        double d[4];
+        for (int q = 0; q < 4; ++q)
+          d[q] = in[q] ? ((q & 1) ? 1.0 : -1.0) * (s->z[nb[q]] + fv__htot(s, nb[q]) - s->pe[p]) : 0.0;
+        s->sxe[p] = flat ? 0.0 : fv__limit(lim, d[0], d[1]);
+        s->sye[p] = flat ? 0.0 : fv__limit(lim, d[2], d[3]);
+      }
+      s->sxp[p] = s->syp[p] = 0.0;
+      for (int a = 0; a < nph; ++a) {
+        const double h = s->h[a][p];
+        if (flat || h <= hdry) {
+          /* a dry phase keeps its (tiny) depth flat */
+          s->sxh[a][p] = s->sxu[a][p] = s->sxv[a][p] = 0.0;
+          s->syh[a][p] = s->syu[a][p] = s->syv[a][p] = 0.0;
           continue;
         }
-        const double hk = s->h[k];
-        const int wet = hk > hdry;
-        dh[q] = sign * (hk - h);
-        de[q] = sign * ((wet ? s->pe[k] : hk + s->z[k]) - e);
-        du[q] = sign * ((wet ? s->pu[k] : 0.0) - u);
-        dv[q] = sign * ((wet ? s->pv[k] : 0.0) - v);
-        dp[q] = sign * ((wet ? s->pp[k] : pr) - pr);
+        const double u = s->pu[a][p], v = s->pv[a][p];
+        double dh[4], du[4], dv[4];
+        for (int q = 0; q < 4; ++q) {
+          const ptrdiff_t k = nb[q];
+          const double sign = (q & 1) ? 1.0 : -1.0; /* backward: cell - left; forward: right - cell */
+          if (!in[q]) {
+            dh[q] = du[q] = dv[q] = 0.0;
+            continue;
+          }
+          const double hk = s->h[a][k];
+          const int wet = hk > hdry;
+          dh[q] = sign * (hk - h);
+          du[q] = sign * ((wet ? s->pu[a][k] : 0.0) - u);
+          dv[q] = sign * ((wet ? s->pv[a][k] : 0.0) - v);
+        }
+        s->sxh[a][p] = fv__limit(lim, dh[0], dh[1]);
+        s->sxu[a][p] = fv__limit(lim, du[0], du[1]);
+        s->sxv[a][p] = fv__limit(lim, dv[0], dv[1]);
+        s->syh[a][p] = fv__limit(lim, dh[2], dh[3]);
+        s->syu[a][p] = fv__limit(lim, du[2], du[3]);
+        s->syv[a][p] = fv__limit(lim, dv[2], dv[3]);
+        if (a == 0) {
+          const double pr = s->pp[p];
+          double dp[4];
+          for (int q = 0; q < 4; ++q) {
+            const ptrdiff_t k = nb[q];
+            dp[q] = in[q] && s->h[0][k] > hdry ? ((q & 1) ? 1.0 : -1.0) * (s->pp[k] - pr) : 0.0;
+          }
+          s->sxp[p] = fv__limit(lim, dp[0], dp[1]);
+          s->syp[p] = fv__limit(lim, dp[2], dp[3]);
+        }
       }
-      s->sxh[p] = fv__limit(lim, dh[0], dh[1]);
-      s->sxe[p] = fv__limit(lim, de[0], de[1]);
-      s->sxu[p] = fv__limit(lim, du[0], du[1]);
-      s->sxv[p] = fv__limit(lim, dv[0], dv[1]);
-      s->sxp[p] = fv__limit(lim, dp[0], dp[1]);
-      s->syh[p] = fv__limit(lim, dh[2], dh[3]);
-      s->sye[p] = fv__limit(lim, de[2], de[3]);
-      s->syu[p] = fv__limit(lim, du[2], du[3]);
-      s->syv[p] = fv__limit(lim, dv[2], dv[3]);
-      s->syp[p] = fv__limit(lim, dp[2], dp[3]);
     }
   }
 }
 
 /* Face values of cell p on the side sgn (-1 west/south, +1 east/north) of direction d (0 x, 1 y):
- * depth, free-surface elevation, velocities, pore-pressure ratio. */
+ * per phase depth, normal and tangential velocity; the bed z = (surface - depths) at the face;
+ * the pore-pressure ratio of phase 0. */
 typedef struct {
-  double h, e, u, v, p;
+  double h[FV_NPH], un[FV_NPH], ut[FV_NPH]; /* h[1] = 0 in one-phase runs */
+  double e, z, p;                           /* total free surface, bed, pore-pressure ratio */
 } fv__face;
 
 static inline fv__face fv__face_value(const fv_solver *s, ptrdiff_t p, int d, double sgn)
 {
   fv__face f;
-  const double h = s->h[p];
-  if (h <= s->h_dry) {
-    f.h = h > 0.0 ? h : 0.0;
-    f.e = s->z[p] + f.h;
-    f.u = f.v = 0.0;
-    f.p = 0.0;
-    return f;
-  }
   const double half = 0.5 * sgn;
-  if (d == 0) {
-    f.h = h + half * s->sxh[p];
-    f.e = s->pe[p] + half * s->sxe[p];
-    f.u = s->pu[p] + half * s->sxu[p];
-    f.v = s->pv[p] + half * s->sxv[p];
-    f.p = s->pp[p] + half * s->sxp[p];
-  } else {
-    f.h = h + half * s->syh[p];
-    f.e = s->pe[p] + half * s->sye[p];
-    f.u = s->pu[p] + half * s->syu[p];
-    f.v = s->pv[p] + half * s->syv[p];
-    f.p = s->pp[p] + half * s->syp[p];
+  const int nph = s->nph;
+  const double *const *sh = d == 0 ? (const double *const *)s->sxh : (const double *const *)s->syh;
+  const double *const *su = d == 0 ? (const double *const *)s->sxu : (const double *const *)s->syu;
+  const double *const *sv = d == 0 ? (const double *const *)s->sxv : (const double *const *)s->syv;
+  const double se = d == 0 ? s->sxe[p] : s->sye[p];
+  double e = s->z[p], hsum = 0.0;
+  for (int a = 0; a < nph; ++a) {
+    double h = s->h[a][p];
+    e += h;
+    if (h <= s->h_dry) {
+      f.h[a] = h > 0.0 ? h : 0.0;
+      f.un[a] = f.ut[a] = 0.0;
+    } else {
+      f.h[a] = fv__max(0.0, h + half * sh[a][p]);
+      double u = s->pu[a][p] + half * su[a][p], v = s->pv[a][p] + half * sv[a][p];
+      f.un[a] = d == 0 ? u : v;
+      f.ut[a] = d == 0 ? v : u;
+    }
+    hsum += f.h[a];
   }
-  if (f.h < 0.0) f.h = 0.0;
+  for (int a = nph; a < FV_NPH; ++a) f.h[a] = f.un[a] = f.ut[a] = 0.0;
+  f.e = e + half * se;
+  f.z = f.e - hsum;
+  f.p = s->h[0][p] > s->h_dry ? s->pp[p] + half * (d == 0 ? s->sxp[p] : s->syp[p]) : 0.0;
   return f;
 }
 
 /* ---------------------------------------------------------------- fluxes */
 
-/* Flux through the face between cells a (low side) and b (high side) in direction d.
- * Writes: mass Fh, normal momentum as seen by a (FnA) and by b (FnB) including the hydrostatic
- * reconstruction corrections, tangential momentum Ft, tracer Fp; returns the outflow (mass flux
- * leaving through an open face, positive out of the domain, per unit face length). */
-static inline double fv__face_flux(const fv_solver *s, ptrdiff_t a, ptrdiff_t b, int d, double *Fh,
-                                   double *FnA, double *FnB, double *Ft, double *Fp)
+/* Fluxes of all phases between the face states L and R (already hydrostatically reconstructed:
+ * starred depths hs_L, hs_R) with one pair of wave-speed bounds for all phases (the mixture
+ * celerity bounds the coupled waves). Outputs per phase: mass, normal momentum (physical flux
+ * with the pressures g Pi of the starred states), tangential momentum; tracer of phase 0. */
+static inline void fv__hll(const fv_solver *s, double g, const fv__face *L, const double *hsL,
+                           const fv__face *R, const double *hsR, double *Fh, double *Fn, double *Ft,
+                           double *Fp)
 {
-  unsigned char ka = s->kind[a], kb = s->kind[b];
-  *Fh = *FnA = *FnB = *Ft = *Fp = 0.0;
-  if (ka != TERRAIN_INSIDE && kb != TERRAIN_INSIDE) return 0.0;
-  if (ka == TERRAIN_INSIDE && kb == TERRAIN_INSIDE) {
-    /* nothing moves between two dry cells (a film thinner than h_dry is at rest) */
-    if (s->h[a] <= s->h_dry && s->h[b] <= s->h_dry) return 0.0;
-    fv__face L = fv__face_value(s, a, d, 1.0), R = fv__face_value(s, b, d, -1.0);
-    double g = 0.5 * (s->gc[a] + s->gc[b]);
-    double zL = L.e - L.h, zR = R.e - R.h, zf = fv__max(zL, zR);
-    double hL = fv__max(0.0, L.e - zf), hR = fv__max(0.0, R.e - zf);
-    double unL = d == 0 ? L.u : L.v, utL = d == 0 ? L.v : L.u;
-    double unR = d == 0 ? R.u : R.v, utR = d == 0 ? R.v : R.u;
-    double fn;
-    fv__hll(g, hL, unL, utL, L.p, hR, unR, utR, R.p, Fh, &fn, Ft, Fp);
-    *FnA = fn + 0.5 * g * (L.h * L.h - hL * hL);
-    *FnB = fn + 0.5 * g * (R.h * R.h - hR * hR);
-    return 0.0;
+  const int nph = s->nph;
+  double HL = 0.0, HR = 0.0, uminL = 0.0, umaxL = 0.0, uminR = 0.0, umaxR = 0.0;
+  int firstL = 1, firstR = 1;
+  for (int a = 0; a < nph; ++a) {
+    HL += hsL[a];
+    HR += hsR[a];
+    if (hsL[a] > 0.0) {
+      uminL = firstL ? L->un[a] : fv__min(uminL, L->un[a]);
+      umaxL = firstL ? L->un[a] : fv__max(umaxL, L->un[a]);
+      firstL = 0;
+    }
+    if (hsR[a] > 0.0) {
+      uminR = firstR ? R->un[a] : fv__min(uminR, R->un[a]);
+      umaxR = firstR ? R->un[a] : fv__max(umaxR, R->un[a]);
+      firstR = 0;
+    }
   }
-  /* one side is a wall or open boundary: the inside cell sees a mirrored or transmitted state */
-  int inside_low = (ka == TERRAIN_INSIDE);
-  ptrdiff_t c = inside_low ? a : b;
-  unsigned char other = inside_low ? kb : ka;
-  fv__face F = fv__face_value(s, c, d, inside_low ? 1.0 : -1.0);
-  double g = s->gc[c];
-  double un = d == 0 ? F.u : F.v, ut = d == 0 ? F.v : F.u;
-  double sg = inside_low ? 1.0 : -1.0; /* outward normal sign */
-  double fh, fn, ft, fp;
-  if (other == TERRAIN_WALL) {
-    /* reflective wall: mirror state, no mass through the face */
-    if (inside_low)
-      fv__hll(g, F.h, un, ut, F.p, F.h, -un, ut, F.p, &fh, &fn, &ft, &fp);
-    else
-      fv__hll(g, F.h, -un, ut, F.p, F.h, un, ut, F.p, &fh, &fn, &ft, &fp);
-    *FnA = *FnB = fn;
-    return 0.0;
+  for (int a = 0; a < nph; ++a) Fh[a] = Fn[a] = Ft[a] = 0.0;
+  *Fp = 0.0;
+  if (HL <= 0.0 && HR <= 0.0) return;
+  const double cL = sqrt(g * HL), cR = sqrt(g * HR);
+  double SL, SR;
+  if (HL <= 0.0) {
+    SL = uminR - 2.0 * cR;
+    SR = umaxR + cR;
+  } else if (HR <= 0.0) {
+    SL = uminL - cL;
+    SR = umaxL + 2.0 * cL;
+  } else {
+    SL = fv__min(uminL - cL, uminR - cR);
+    SR = fv__max(umaxL + cL, umaxR + cR);
   }
-  /* open: outgoing-only transmissive state (normal velocity never pointing into the domain) */
-  double uo = sg * un > 0.0 ? un : 0.0;
-  if (inside_low)
-    fv__hll(g, F.h, un, ut, F.p, F.h, uo, ut, F.p, &fh, &fn, &ft, &fp);
-  else
-    fv__hll(g, F.h, uo, ut, F.p, F.h, un, ut, F.p, &fh, &fn, &ft, &fp);
-  *Fh = fh;
-  *FnA = *FnB = fn;
-  *Ft = ft;
-  *Fp = fp;
-  return sg * fh;
+  const double inv = SR > SL ? 1.0 / (SR - SL) : 0.0;
+  for (int a = 0; a < nph; ++a) {
+    const double hL = hsL[a], hR = hsR[a];
+    if (hL <= 0.0 && hR <= 0.0) continue;
+    const double uL = L->un[a], uR = R->un[a];
+    const double qL = hL * uL, qR = hR * uR;
+    const double fL = qL * uL + g * fv__Pi(s, a, hsL[0], hsL[1]);
+    const double fR = qR * uR + g * fv__Pi(s, a, hsR[0], hsR[1]);
+    double fh, fn;
+    if (SL >= 0.0) {
+      fh = qL; fn = fL;
+    } else if (SR <= 0.0) {
+      fh = qR; fn = fR;
+    } else {
+      fh = (SR * qL - SL * qR + SL * SR * (hR - hL)) * inv;
+      fn = (SR * fL - SL * fR + SL * SR * (qR - qL)) * inv;
+    }
+    Fh[a] = fh;
+    Fn[a] = fn;
+    Ft[a] = fh > 0.0 ? fh * L->ut[a] : fh * R->ut[a];
+    if (a == 0) *Fp = fh > 0.0 ? fh * L->p : fh * R->p;
+  }
 }
 
-/* All face fluxes of the active region; returns the outflow volume rate (m^3/s). Each face is
- * computed by exactly one loop iteration, so the result does not depend on the thread count. */
-static double fv__fluxes(fv_solver *s)
+/* Hydrostatic reconstruction at a face (Audusse et al. 2004; two layers as in Bouchut and Morales de
+ * Luna 2008, the solid below): the bed z* = max(z_L, z_R); h0* = max(0, z + h0 - z*); the water on
+ * top, h1* = max(0, e - z* - h0*), e the total free surface. On a horizontal bed nothing changes,
+ * and the coupling terms then keep the mixture momentum exactly. */
+static inline void fv__hydrostatic(const fv_solver *s, const fv__face *L, const fv__face *R, double *hsL,
+                                   double *hsR)
+{
+  const double zs = fv__max(L->z, R->z);
+  if (s->nph == 2) {
+    hsL[0] = fv__max(0.0, L->z + L->h[0] - zs);
+    hsR[0] = fv__max(0.0, R->z + R->h[0] - zs);
+    hsL[1] = fv__max(0.0, L->e - zs - hsL[0]);
+    hsR[1] = fv__max(0.0, R->e - zs - hsR[0]);
+  } else {
+    /* the surface itself (not z + h) keeps water at rest exact to the last bit */
+    hsL[0] = fv__max(0.0, L->e - zs);
+    hsR[0] = fv__max(0.0, R->e - zs);
+  }
+}
+
+/* Flux through the face between cells a (low side) and b (high side) in direction d, for every
+ * phase: mass Fh, normal momentum as seen by a (FnA) and by b (FnB) including the hydrostatic
+ * reconstruction corrections g (Pi(h) - Pi(h*)) and the face part of the non-conservative coupling
+ * r g h0 d(h1) (half to each side), tangential momentum Ft, tracer Fp (phase 0). Writes the outflow
+ * per phase (mass flux leaving through an open face, per unit face length) into out[]. */
+static inline void fv__face_flux(const fv_solver *s, ptrdiff_t a, ptrdiff_t b, int d, double *Fh,
+                                 double *FnA, double *FnB, double *Ft, double *Fp, double *out)
+{
+  const int nph = s->nph;
+  const unsigned char ka = s->kind[a], kb = s->kind[b];
+  for (int q = 0; q < nph; ++q) Fh[q] = FnA[q] = FnB[q] = Ft[q] = out[q] = 0.0;
+  *Fp = 0.0;
+  if (ka != TERRAIN_INSIDE && kb != TERRAIN_INSIDE) return;
+  fv__face L, R;
+  double g, sg = 0.0;
+  int wall = 0;
+  if (ka == TERRAIN_INSIDE && kb == TERRAIN_INSIDE) {
+    /* nothing moves between two dry cells (a film thinner than h_dry is at rest) */
+    if (fv__htot(s, a) <= s->h_dry && fv__htot(s, b) <= s->h_dry) return;
+    L = fv__face_value(s, a, d, 1.0);
+    R = fv__face_value(s, b, d, -1.0);
+    g = 0.5 * (s->gc[a] + s->gc[b]);
+  } else {
+    /* one side is a wall (mirror state) or an open boundary (outgoing-only transmissive state) */
+    const int inside_low = ka == TERRAIN_INSIDE;
+    const ptrdiff_t c = inside_low ? a : b;
+    const unsigned char other = inside_low ? kb : ka;
+    fv__face F = fv__face_value(s, c, d, inside_low ? 1.0 : -1.0), M = F;
+    sg = inside_low ? 1.0 : -1.0; /* outward normal sign */
+    wall = other == TERRAIN_WALL;
+    for (int q = 0; q < nph; ++q) M.un[q] = wall ? -F.un[q] : (sg * F.un[q] > 0.0 ? F.un[q] : 0.0);
+    L = inside_low ? F : M;
+    R = inside_low ? M : F;
+    g = s->gc[c];
+  }
+  double hsL[FV_NPH] = {0.0, 0.0}, hsR[FV_NPH] = {0.0, 0.0}, fn[FV_NPH];
+  fv__hydrostatic(s, &L, &R, hsL, hsR);
+  fv__hll(s, g, &L, hsL, &R, hsR, Fh, fn, Ft, Fp);
+  for (int q = 0; q < nph; ++q) {
+    FnA[q] = fn[q] + g * (fv__Pi(s, q, L.h[0], L.h[1]) - fv__Pi(s, q, hsL[0], hsL[1]));
+    FnB[q] = fn[q] + g * (fv__Pi(s, q, R.h[0], R.h[1]) - fv__Pi(s, q, hsR[0], hsR[1]));
+  }
+  if (nph == 2) {
+    /* non-conservative coupling terms r g h0 d(h1) (solid) and g h1 d(h0) (water), centred on the
+     * linear path (Pares 2006) across the jumps of the face values, half to each side; their sum,
+     * weighted by the densities, is the jump of rho_w g h0 h1: the mixture momentum is conserved */
+    const double N0 = s->r * g * 0.5 * (hsL[0] + hsR[0]) * (R.h[1] - L.h[1]);
+    const double N1 = g * 0.5 * (hsL[1] + hsR[1]) * (R.h[0] - L.h[0]);
+    FnA[0] += 0.5 * N0;
+    FnB[0] -= 0.5 * N0;
+    FnA[1] += 0.5 * N1;
+    FnB[1] -= 0.5 * N1;
+  }
+  if (wall) {
+    for (int q = 0; q < nph; ++q) Fh[q] = Ft[q] = 0.0;
+    *Fp = 0.0;
+  } else if (sg != 0.0) {
+    for (int q = 0; q < nph; ++q) out[q] = sg * Fh[q];
+  }
+}
+
+/* All face fluxes of the active region; adds the outflow volume rate (m^3/s) per phase to out[].
+ * Each face is computed by exactly one loop iteration, so the result does not depend on the thread
+ * count. */
+static void fv__fluxes(fv_solver *s, double *out)
 {
   const ptrdiff_t W = s->W;
+  const int nph = s->nph;
+  double tot[FV_NPH] = {0.0, 0.0};
   /* x-faces: row j, faces i-1/2 for the cells lo..hi of the row */
 #pragma omp parallel for schedule(static)
   for (ptrdiff_t j = 0; j < s->ny; ++j) {
-    double out = 0.0;
+    double o[FV_NPH] = {0.0, 0.0};
     for (ptrdiff_t i = s->lo[j]; i <= s->hi[j] + 1; ++i) {
-      ptrdiff_t p = fv__P(s, i, j);
-      out += s->dy * fv__face_flux(s, p - 1, p, 0, &s->fxh[p], &s->fxuL[p], &s->fxuR[p], &s->fxv[p],
-                                   &s->fxp[p]);
+      const ptrdiff_t p = fv__P(s, i, j);
+      double Fh[FV_NPH], FnA[FV_NPH], FnB[FV_NPH], Ft[FV_NPH], Fp, of[FV_NPH];
+      fv__face_flux(s, p - 1, p, 0, Fh, FnA, FnB, Ft, &Fp, of);
+      for (int q = 0; q < nph; ++q) {
+        s->fxh[q][p] = Fh[q];
+        s->fxuL[q][p] = FnA[q];
+        s->fxuR[q][p] = FnB[q];
+        s->fxv[q][p] = Ft[q];
+        o[q] += s->dy * of[q];
+      }
+      s->fxp[p] = Fp;
     }
-    s->row_sum[j] = out;
+    s->row_sum[j] = o[0];
+    s->row_sum2[j] = o[1];
+  }
+  for (ptrdiff_t j = 0; j < s->ny; ++j) {
+    tot[0] += s->row_sum[j];
+    tot[1] += s->row_sum2[j];
   }
   /* y-faces: face row jf lies between cell rows jf-1 and jf; it serves both rows' ranges */
 #pragma omp parallel for schedule(static)
@@ -512,21 +672,31 @@ static double fv__fluxes(fv_solver *s)
       if (s->lo[jf] < a) a = s->lo[jf];
       if (s->hi[jf] > b) b = s->hi[jf];
     }
-    double out = 0.0;
+    double o[FV_NPH] = {0.0, 0.0};
     for (ptrdiff_t i = a; i <= b; ++i) {
-      ptrdiff_t p = fv__P(s, i, jf);
-      out += s->dx * fv__face_flux(s, p - W, p, 1, &s->fyh[p], &s->fyvL[p], &s->fyvR[p], &s->fyu[p],
-                                   &s->fyp[p]);
+      const ptrdiff_t p = fv__P(s, i, jf);
+      double Fh[FV_NPH], FnA[FV_NPH], FnB[FV_NPH], Ft[FV_NPH], Fp, of[FV_NPH];
+      fv__face_flux(s, p - W, p, 1, Fh, FnA, FnB, Ft, &Fp, of);
+      for (int q = 0; q < nph; ++q) {
+        s->fyh[q][p] = Fh[q];
+        s->fyvL[q][p] = FnA[q];
+        s->fyvR[q][p] = FnB[q];
+        s->fyu[q][p] = Ft[q];
+        o[q] += s->dx * of[q];
+      }
+      s->fyp[p] = Fp;
     }
-    s->row_sum2[jf] = out;
+    s->row_sum[jf] = o[0];
+    s->row_sum2[jf] = o[1];
   }
-  double out = 0.0;
-  for (ptrdiff_t j = 0; j < s->ny; ++j) out += s->row_sum[j];
-  for (ptrdiff_t jf = 0; jf <= s->ny; ++jf) out += s->row_sum2[jf];
-  return out;
+  for (ptrdiff_t jf = 0; jf <= s->ny; ++jf) {
+    tot[0] += s->row_sum[jf];
+    tot[1] += s->row_sum2[jf];
+  }
+  for (int q = 0; q < nph; ++q) out[q] += tot[q];
 }
 
-/* ---------------------------------------------------------------- basal stress */
+/* ---------------------------------------------------------------- basal stress and drag */
 
 /* Bed-tangent speed |v| for the horizontal velocity (U, V) in cell p (U, V and their projection
  * on the bed gradient when the slope correction is on). */
@@ -538,160 +708,249 @@ static inline double fv__bed_speed(const fv_solver *s, ptrdiff_t p, double U, do
 
 static inline double fv__pratio(const fv_solver *s, ptrdiff_t p)
 {
-  double r = s->hp[p] / s->h[p];
+  double r = s->hp[p] / s->h[0][p];
   return r < 0.0 ? 0.0 : (r > 1.0 ? 1.0 : r);
 }
 
-/* Implicit basal stress over dt on the momentum (hu, hv) of cell p with depth h: returns the
- * factor (0..1) by which the momentum is scaled. */
-static inline double fv__friction_factor(const fv_solver *s, ptrdiff_t p, double h, double hu,
-                                         double hv, double dt)
+/* The basal point of cell p as the rheology sees it. One phase: the mixture of porosity n0 and
+ * density rho over its thickness. Two phases: the column of solid and water (porosity h1/H) whose
+ * basal effective stress acts on the solid. */
+static inline void fv__basal(const fv_solver *s, ptrdiff_t p, rheo_point *pt, double *m_area)
 {
-  if (h <= s->h_dry) return 0.0;
-  double U = hu / h, V = hv / h;
-  double Uh = hypot(U, V);
-  if (Uh == 0.0) return 1.0;
-  double f = 1.0;
-  if (s->slope_correction) {
-    double w = (U * s->zx[p] + V * s->zy[p]) / Uh;
-    f = sqrt(1.0 + w * w);
+  const double cth = s->cth[p], h0 = s->h[0][p];
+  double Hn, n, rho;
+  if (s->nph == 2) {
+    const double H = h0 + s->h[1][p];
+    Hn = H * cth;
+    n = s->h[1][p] / H;
+    rho = (1.0 - n) * s->rho_s + n * s->rho_w;
+  } else {
+    Hn = h0 * cth;
+    n = s->n0;
+    rho = s->rho;
   }
-  double cth = s->cth[p];
-  double hn = h * cth;
-  rheo_point pt = {hn, s->rho, 0.0, FV_G * cth};
-  pt.sigma_eff = rheo_sigma_eff(s->rho_s, s->rho_w, s->n, pt.g_n, hn, fv__pratio(s, p));
-  double vs = f * Uh;
-  double vn = rheo_implicit_speed(&s->rheo, &pt, vs, dt, s->rho * hn);
-  return vn / vs;
+  *m_area = rho * Hn;
+  pt->h = Hn;
+  pt->rho = rho;
+  pt->g_n = FV_G * cth;
+  pt->sigma_eff = rheo_sigma_eff(s->rho_s, s->rho_w, n, pt->g_n, Hn, fv__pratio(s, p));
 }
 
-/* Basal stress over dt/2 at both ends of the step (Strang splitting). A cell that is at rest, or
- * comes to rest, in the first half-step has friction left over: static friction only takes what
- * holds the mass, and once the hyperbolic step sets it moving, kinetic friction acts for the rest
- * of the step. The unused time is deferred to the second half-step, so a mass starting from rest
- * feels the basal stress for the whole step (exact for constant deceleration). */
+/* The stiff sources of cell p, implicit over tau: drag between the phases and the basal stress on
+ * phase 0, on the momenta (q0x, q0y) and, in two-phase runs, (q1x, q1y), in place.
+ *
+ * The backward-Euler system
+ *   m_s (v_s - v_s*) = tau [a' (v_w - v_s) - T(v_s)],   m_w (v_w - v_w*) = -tau a' (v_w - v_s)
+ * (a' = C h, T the basal stress of rheology.c) reduces to the solid carrying the part
+ * mu = a m_w / (m_w + a), a = tau a', of the water: it moves with momentum P = m_s v_s* + mu v_w* and
+ * mass M = m_s + mu under the basal stress (rheo_implicit_speed over tau, so it stops and never
+ * reverses), and the water follows, v_w = (m_w v_w* + a v_s) / (m_w + a). Without basal stress the
+ * mixture momentum is kept exactly. Backward Euler (not the exact free relaxation of drag_relax) is
+ * what gives the right forced equilibrium inside a stage: with strong drag the water's velocity
+ * relative to a solid held at rest is the Darcy seepage velocity. force_rest: the solid is held
+ * (static lock).
+ * Returns 1 if phase 0 ends at rest. */
+static inline int fv__implicit(const fv_solver *s, ptrdiff_t p, double tau, double *q0x, double *q0y,
+                               double *q1x, double *q1y, int force_rest)
+{
+  const double h0 = s->h[0][p];
+  const int two = s->nph == 2;
+  const double h1 = two ? s->h[1][p] : 0.0;
+  if (h0 <= s->h_dry) {
+    *q0x = *q0y = 0.0;
+    return 1;
+  }
+  const double ms = s->rho_ph[0] * h0;
+  double vsx = *q0x / h0, vsy = *q0y / h0, vwx = 0.0, vwy = 0.0, mw = 0.0, a = 0.0, mu = 0.0;
+  const int water = two && h1 > s->h_dry;
+  if (water) {
+    vwx = *q1x / h1;
+    vwy = *q1y / h1;
+    mw = s->rho_w * h1;
+    if (s->drag.law != DRAG_NONE) {
+      const double H = h0 + h1;
+      a = tau * drag_coefficient(&s->drag, s->rho_s, s->rho_w, h1 / H) * H;
+      mu = a * mw / (mw + a);
+    }
+  }
+  const double M = ms + mu;
+  double Px = ms * vsx + mu * vwx, Py = ms * vsy + mu * vwy;
+  double fac = 1.0;
+  if (force_rest) {
+    fac = 0.0;
+  } else if (s->rheo.law != RHEO_NONE) {
+    const double U = Px / M, V = Py / M, Uh = sqrt(U * U + V * V);
+    if (Uh > 0.0) {
+      double f = 1.0;
+      if (s->slope_correction) {
+        const double w = (U * s->zx[p] + V * s->zy[p]) / Uh;
+        f = sqrt(1.0 + w * w);
+      }
+      rheo_point pt;
+      double m_area;
+      fv__basal(s, p, &pt, &m_area);
+      const double vs = f * Uh;
+      fac = rheo_implicit_speed(&s->rheo, &pt, vs, tau, M * s->cth[p]) / vs;
+    }
+  }
+  vsx = fac * Px / M;
+  vsy = fac * Py / M;
+  *q0x = h0 * vsx;
+  *q0y = h0 * vsy;
+  if (water) {
+    vwx = (mw * vwx + a * vsx) / (mw + a);
+    vwy = (mw * vwy + a * vsy) / (mw + a);
+    *q1x = h1 * vwx;
+    *q1y = h1 * vwy;
+  }
+  return fac == 0.0;
+}
+
+/* One phase: basal stress over dt/2 at both ends of the step (Strang splitting), exact or implicit
+ * per rheo_implicit_speed. A cell that is at rest, or comes to rest, in the first half-step has
+ * friction left over: static friction only takes what holds the mass, and once the hyperbolic step
+ * sets it moving, kinetic friction acts for the rest of the step. The unused time is deferred to the
+ * second half-step, so a mass starting from rest feels the basal stress for the whole step (exact
+ * for constant deceleration). This keeps the splitting second order (docs/numerics.md). */
 static void fv__friction(fv_solver *s, double dt, int second)
 {
   if (s->rheo.law == RHEO_NONE) return;
 #pragma omp parallel for schedule(static)
   for (ptrdiff_t j = 0; j < s->ny; ++j)
     for (ptrdiff_t i = s->lo[j]; i <= s->hi[j]; ++i) {
-      ptrdiff_t p = fv__P(s, i, j);
-      double h = s->h[p];
+      const ptrdiff_t p = fv__P(s, i, j);
+      const double h0 = s->h[0][p];
       if (!second) s->tdef[p] = 0.0;
-      if (h <= s->h_dry) continue;
-      double tf = second ? dt + s->tdef[p] : dt;
-      if (!second && s->hu[p] == 0.0 && s->hv[p] == 0.0) {
+      if (h0 <= s->h_dry) continue;
+      if (!second && s->hu[0][p] == 0.0 && s->hv[0][p] == 0.0) {
         s->tdef[p] = dt; /* at rest: nothing to take yet */
         continue;
       }
-      double fac = fv__friction_factor(s, p, h, s->hu[p], s->hv[p], tf);
-      if (!second && fac == 0.0 && s->has_yield) {
+      const double v = fv__bed_speed(s, p, s->hu[0][p] / h0, s->hv[0][p] / h0);
+      const double tf = second ? dt + s->tdef[p] : dt;
+      const int stopped = fv__implicit(s, p, tf, &s->hu[0][p], &s->hv[0][p], NULL, NULL, 0);
+      if (!second && stopped && s->has_yield) {
         /* time the yield stress needed to stop the cell (exact for Coulomb) */
-        double hn = h * s->cth[p];
-        rheo_point pt = {hn, s->rho, 0.0, FV_G * s->cth[p]};
-        pt.sigma_eff = rheo_sigma_eff(s->rho_s, s->rho_w, s->n, pt.g_n, hn, fv__pratio(s, p));
-        double ty = rheo_tau_yield(&s->rheo, &pt);
-        double v = fv__bed_speed(s, p, s->hu[p] / h, s->hv[p] / h);
-        double ts = ty > 0.0 ? v * s->rho * hn / ty : 0.0;
+        rheo_point pt;
+        double m_area;
+        fv__basal(s, p, &pt, &m_area);
+        const double ty = rheo_tau_yield(&s->rheo, &pt);
+        const double ts = ty > 0.0 ? v * m_area / ty : 0.0;
         s->tdef[p] = ts < dt ? dt - ts : 0.0;
       }
-      s->hu[p] *= fac;
-      s->hv[p] *= fac;
     }
 }
 
 /* ---------------------------------------------------------------- cell update */
 
-/* Faces of a cell, as bits of the mask that fv__rates skips. */
+/* Faces of a cell, as bits of the mask that fv__rates skips for phase 0. */
 enum { FV_WEST = 1, FV_EAST = 2, FV_SOUTH = 4, FV_NORTH = 8 };
 
-/* Explicit rates of cell p from the face fluxes and the well-balanced bed source terms; the faces
- * in `skip` carry nothing (static friction lock). */
-static inline void fv__rates(const fv_solver *s, ptrdiff_t p, unsigned skip, double *rh, double *ru,
-                             double *rv, double *rp)
+/* Explicit rates of cell p, phase a, from the face fluxes and the well-balanced in-cell source
+ * terms; the faces in `skip` carry nothing for phase 0 (static friction lock). */
+static inline void fv__rates(const fv_solver *s, ptrdiff_t p, int a, unsigned skip, double *rh,
+                             double *ru, double *rv, double *rp)
 {
   const ptrdiff_t W = s->W;
   const double idx = 1.0 / s->dx, idy = 1.0 / s->dy;
-  double wh = 0, wp = 0, wu = 0, wv = 0, eh = 0, ep = 0, eu = 0, ev = 0;
-  double sh = 0, sp = 0, su = 0, sv = 0, nh = 0, np = 0, nu = 0, nv = 0;
-  if (!(skip & FV_WEST)) { wh = s->fxh[p]; wp = s->fxp[p]; wu = s->fxuR[p]; wv = s->fxv[p]; }
-  if (!(skip & FV_EAST)) { eh = s->fxh[p + 1]; ep = s->fxp[p + 1]; eu = s->fxuL[p + 1]; ev = s->fxv[p + 1]; }
-  if (!(skip & FV_SOUTH)) { sh = s->fyh[p]; sp = s->fyp[p]; sv = s->fyvR[p]; su = s->fyu[p]; }
-  if (!(skip & FV_NORTH)) { nh = s->fyh[p + W]; np = s->fyp[p + W]; nv = s->fyvL[p + W]; nu = s->fyu[p + W]; }
+  if (a != 0) skip = 0u;
+  double wh = 0, wu = 0, wv = 0, eh = 0, eu = 0, ev = 0;
+  double sh = 0, su = 0, sv = 0, nh = 0, nu = 0, nv = 0;
+  double wp = 0, ep = 0, sp = 0, np = 0;
+  if (!(skip & FV_WEST)) { wh = s->fxh[a][p]; wu = s->fxuR[a][p]; wv = s->fxv[a][p]; wp = s->fxp[p]; }
+  if (!(skip & FV_EAST)) { eh = s->fxh[a][p + 1]; eu = s->fxuL[a][p + 1]; ev = s->fxv[a][p + 1]; ep = s->fxp[p + 1]; }
+  if (!(skip & FV_SOUTH)) { sh = s->fyh[a][p]; sv = s->fyvR[a][p]; su = s->fyu[a][p]; sp = s->fyp[p]; }
+  if (!(skip & FV_NORTH)) { nh = s->fyh[a][p + W]; nv = s->fyvL[a][p + W]; nu = s->fyu[a][p + W]; np = s->fyp[p + W]; }
   double dh = -(eh - wh) * idx - (nh - sh) * idy;
-  double dp = -(ep - wp) * idx - (np - sp) * idy;
   double du = -(eu - wu) * idx - (nu - su) * idy;
   double dv = -(ev - wv) * idx - (nv - sv) * idy;
-  double h = s->h[p];
-  if (h > s->h_dry && s->order >= 2) {
-    /* centred bed source of the second-order hydrostatic reconstruction, with the face gravities
-     * (the terms cancel the face corrections exactly for water at rest) */
-    double hW = fv__max(0.0, h - 0.5 * s->sxh[p]), hE = fv__max(0.0, h + 0.5 * s->sxh[p]);
-    double zW = (h + s->z[p] - 0.5 * s->sxe[p]) - (h - 0.5 * s->sxh[p]);
-    double zE = (h + s->z[p] + 0.5 * s->sxe[p]) - (h + 0.5 * s->sxh[p]);
-    double gW = s->kind[p - 1] == TERRAIN_INSIDE ? 0.5 * (s->gc[p - 1] + s->gc[p]) : s->gc[p];
-    double gE = s->kind[p + 1] == TERRAIN_INSIDE ? 0.5 * (s->gc[p + 1] + s->gc[p]) : s->gc[p];
-    du += (-0.5 * (gW + gE) * 0.5 * (hW + hE) * (zE - zW) + 0.25 * (gE - gW) * (hE * hE + hW * hW)) * idx;
-    double hS = fv__max(0.0, h - 0.5 * s->syh[p]), hN = fv__max(0.0, h + 0.5 * s->syh[p]);
-    double zS = (h + s->z[p] - 0.5 * s->sye[p]) - (h - 0.5 * s->syh[p]);
-    double zN = (h + s->z[p] + 0.5 * s->sye[p]) - (h + 0.5 * s->syh[p]);
-    double gS = s->kind[p - W] == TERRAIN_INSIDE ? 0.5 * (s->gc[p - W] + s->gc[p]) : s->gc[p];
-    double gN = s->kind[p + W] == TERRAIN_INSIDE ? 0.5 * (s->gc[p + W] + s->gc[p]) : s->gc[p];
-    dv += (-0.5 * (gS + gN) * 0.5 * (hS + hN) * (zN - zS) + 0.25 * (gN - gS) * (hN * hN + hS * hS)) * idy;
-  } else if (h > s->h_dry) {
-    /* first order: only the variable-gravity term remains (face values equal the cell value) */
-    double gW = s->kind[p - 1] == TERRAIN_INSIDE ? 0.5 * (s->gc[p - 1] + s->gc[p]) : s->gc[p];
-    double gE = s->kind[p + 1] == TERRAIN_INSIDE ? 0.5 * (s->gc[p + 1] + s->gc[p]) : s->gc[p];
-    double gS = s->kind[p - W] == TERRAIN_INSIDE ? 0.5 * (s->gc[p - W] + s->gc[p]) : s->gc[p];
-    double gN = s->kind[p + W] == TERRAIN_INSIDE ? 0.5 * (s->gc[p + W] + s->gc[p]) : s->gc[p];
-    du += 0.5 * (gE - gW) * h * h * idx;
-    dv += 0.5 * (gN - gS) * h * h * idy;
+  if (rp) *rp = -(ep - wp) * idx - (np - sp) * idy;
+  const double H = fv__htot(s, p);
+  if (H > s->h_dry && s->h[a][p] > s->h_dry) {
+    const double gW = s->kind[p - 1] == TERRAIN_INSIDE ? 0.5 * (s->gc[p - 1] + s->gc[p]) : s->gc[p];
+    const double gE = s->kind[p + 1] == TERRAIN_INSIDE ? 0.5 * (s->gc[p + 1] + s->gc[p]) : s->gc[p];
+    const double gS = s->kind[p - W] == TERRAIN_INSIDE ? 0.5 * (s->gc[p - W] + s->gc[p]) : s->gc[p];
+    const double gN = s->kind[p + W] == TERRAIN_INSIDE ? 0.5 * (s->gc[p + W] + s->gc[p]) : s->gc[p];
+    if (s->order >= 2) {
+      /* centred in-cell terms of the second-order hydrostatic reconstruction with the face gravities
+       * (they cancel the face corrections exactly for water at rest), and the in-cell part of the
+       * non-conservative coupling terms over the reconstructed profiles */
+      const fv__face fW = fv__face_value(s, p, 0, -1.0), fE = fv__face_value(s, p, 0, 1.0);
+      const fv__face fS = fv__face_value(s, p, 1, -1.0), fN = fv__face_value(s, p, 1, 1.0);
+      const double bW = fW.z, bE = fE.z, bS = fS.z, bN = fN.z;
+      const double PW = fv__Pi(s, a, fW.h[0], fW.h[1]), PE = fv__Pi(s, a, fE.h[0], fE.h[1]);
+      const double PS = fv__Pi(s, a, fS.h[0], fS.h[1]), PN = fv__Pi(s, a, fN.h[0], fN.h[1]);
+      du += (-0.5 * (gW + gE) * 0.5 * (fW.h[a] + fE.h[a]) * (bE - bW) + 0.5 * (gE - gW) * (PE + PW)) * idx;
+      dv += (-0.5 * (gS + gN) * 0.5 * (fS.h[a] + fN.h[a]) * (bN - bS) + 0.5 * (gN - gS) * (PN + PS)) * idy;
+      if (s->nph == 2) {
+        const int o = 1 - a;                 /* the other phase */
+        const double c = a == 0 ? s->r : 1.0; /* r g h0 d(h1) for the solid, g h1 d(h0) for the water */
+        du -= c * 0.5 * (gW + gE) * 0.5 * (fW.h[a] + fE.h[a]) * (fE.h[o] - fW.h[o]) * idx;
+        dv -= c * 0.5 * (gS + gN) * 0.5 * (fS.h[a] + fN.h[a]) * (fN.h[o] - fS.h[o]) * idy;
+      }
+    } else {
+      /* first order: only the variable-gravity term remains (face values equal the cell value) */
+      const double P = fv__Pi(s, a, s->h[0][p], s->nph == 2 ? s->h[1][p] : 0.0);
+      du += (gE - gW) * P * idx;
+      dv += (gN - gS) * P * idy;
+    }
   }
   *rh = dh;
   *ru = du;
   *rv = dv;
-  *rp = dp;
 }
 
-/* A face whose both sides are held at rest, or held and dry, carries nothing: the numerical
- * diffusion of the flux must not move a mass that friction holds (static friction lock). */
+/* A face whose both sides are held at rest, or held and without solid, carries no phase-0 flux:
+ * the numerical diffusion of the flux must not move a mass that friction holds (static friction
+ * lock). */
 static inline int fv__locked(const fv_solver *s, ptrdiff_t a, ptrdiff_t b)
 {
-  int ha = s->held[a], hb = s->held[b];
+  const int ha = s->held[a], hb = s->held[b];
   if (!ha && !hb) return 0;
-  int oka = ha || (s->kind[a] == TERRAIN_INSIDE && s->h[a] <= s->h_dry);
-  int okb = hb || (s->kind[b] == TERRAIN_INSIDE && s->h[b] <= s->h_dry);
+  const int oka = ha || (s->kind[a] == TERRAIN_INSIDE && s->h[0][a] <= s->h_dry);
+  const int okb = hb || (s->kind[b] == TERRAIN_INSIDE && s->h[0][b] <= s->h_dry);
   return oka && okb;
 }
 
-/* One explicit stage U <- U + dt L(U) on the active region, with the static friction lock.
- * Returns the clipped (negative round-off) volume in m of depth summed over cells. */
-static double fv__stage(fv_solver *s, double dt)
+/* One stage of the IMEX SSP-RK2 scheme on the active region (docs/numerics.md):
+ *   U <- I_tau( alpha U0 + (1 - alpha) (U + dt L(U)) ),
+ * L the explicit fluxes and bed terms, I_tau the implicit drag and basal stress over
+ * tau = (1 - alpha) dt (fv__implicit; in one-phase runs the basal stress is Strang-split around the
+ * step instead, and I_tau only holds the held cells), U0 the step-start state. A cell whose
+ * phase 0 is at rest (in U, and in U0 when alpha > 0) and stays at rest under I_tau is held: its
+ * phase-0 faces to other held or solid-free cells carry nothing (static friction lock). Returns the
+ * clipped (negative round-off) depth summed over cells and phases. */
+static double fv__stage(fv_solver *s, double dt, double alpha)
 {
   const ptrdiff_t W = s->W;
   const int lock = s->has_yield;
-  /* pass 1: cells at rest that friction holds over this stage */
+  const int nph = s->nph;
+  const double beta = 1.0 - alpha, tau = beta * dt;
+  /* pass 1: cells whose phase 0 is at rest and held over this stage */
 #pragma omp parallel for schedule(static)
   for (ptrdiff_t j = 0; j < s->ny; ++j)
     for (ptrdiff_t i = s->lo[j]; i <= s->hi[j]; ++i) {
-      ptrdiff_t p = fv__P(s, i, j);
+      const ptrdiff_t p = fv__P(s, i, j);
       s->held[p] = 0;
       if (!lock || s->kind[p] != TERRAIN_INSIDE) continue;
-      double h = s->h[p];
-      if (h <= s->h_dry || s->hu[p] != 0.0 || s->hv[p] != 0.0) continue;
-      double rh, ru, rv, rp;
-      fv__rates(s, p, 0u, &rh, &ru, &rv, &rp);
-      s->held[p] = fv__friction_factor(s, p, h, dt * ru, dt * rv, dt) == 0.0;
+      if (s->h[0][p] <= s->h_dry || s->hu[0][p] != 0.0 || s->hv[0][p] != 0.0) continue;
+      if (alpha > 0.0 && (s->hu0[0][p] != 0.0 || s->hv0[0][p] != 0.0)) continue;
+      double q[2][2] = {{0.0, 0.0}, {0.0, 0.0}};
+      for (int k = 0; k < nph; ++k) {
+        double rh, ru, rv;
+        fv__rates(s, p, k, 0u, &rh, &ru, &rv, NULL);
+        q[k][0] = alpha * s->hu0[k][p] + beta * (s->hu[k][p] + dt * ru);
+        q[k][1] = alpha * s->hv0[k][p] + beta * (s->hv[k][p] + dt * rv);
+      }
+      s->held[p] = (unsigned char)fv__implicit(s, p, tau, &q[0][0], &q[0][1], &q[1][0], &q[1][1], 0);
     }
   /* pass 2: new state into the n* buffers */
 #pragma omp parallel for schedule(static)
   for (ptrdiff_t j = 0; j < s->ny; ++j) {
     double clip = 0.0;
     for (ptrdiff_t i = s->lo[j]; i <= s->hi[j]; ++i) {
-      ptrdiff_t p = fv__P(s, i, j);
+      const ptrdiff_t p = fv__P(s, i, j);
       if (s->kind[p] != TERRAIN_INSIDE) continue;
-      double rh, ru, rv, rp;
       unsigned skip = 0u;
       if (lock) {
         skip |= fv__locked(s, p - 1, p) ? FV_WEST : 0u;
@@ -699,29 +958,43 @@ static double fv__stage(fv_solver *s, double dt)
         skip |= fv__locked(s, p - W, p) ? FV_SOUTH : 0u;
         skip |= fv__locked(s, p, p + W) ? FV_NORTH : 0u;
       }
-      fv__rates(s, p, skip, &rh, &ru, &rv, &rp);
-      double hn = s->h[p] + dt * rh;
-      double hun = s->hu[p] + dt * ru, hvn = s->hv[p] + dt * rv, hpn = s->hp[p] + dt * rp;
-      if (s->held[p]) hun = hvn = 0.0;
-      if (hn < 0.0) { clip -= hn; hn = 0.0; }
-      if (hn <= s->h_dry) hun = hvn = 0.0;
-      if (hpn < 0.0) hpn = 0.0;
-      s->nh[p] = hn;
-      s->nhu[p] = hun;
-      s->nhv[p] = hvn;
-      s->nhp[p] = hpn;
+      for (int k = 0; k < nph; ++k) {
+        double rh, ru, rv, rp = 0.0;
+        fv__rates(s, p, k, skip, &rh, &ru, &rv, k == 0 ? &rp : NULL);
+        double hn = alpha * s->h0[k][p] + beta * (s->h[k][p] + dt * rh);
+        if (hn < 0.0) {
+          clip -= hn;
+          hn = 0.0;
+        }
+        s->nh[k][p] = hn;
+        s->nhu[k][p] = alpha * s->hu0[k][p] + beta * (s->hu[k][p] + dt * ru);
+        s->nhv[k][p] = alpha * s->hv0[k][p] + beta * (s->hv[k][p] + dt * rv);
+        if (k == 0) {
+          double hpn = alpha * s->hp0[p] + beta * (s->hp[p] + dt * rp);
+          s->nhp[p] = hpn < 0.0 ? 0.0 : hpn;
+        }
+      }
     }
     s->row_sum[j] = clip;
   }
+  /* the new state, then the implicit sources on it (they read the new depths) */
 #pragma omp parallel for schedule(static)
   for (ptrdiff_t j = 0; j < s->ny; ++j)
     for (ptrdiff_t i = s->lo[j]; i <= s->hi[j]; ++i) {
-      ptrdiff_t p = fv__P(s, i, j);
+      const ptrdiff_t p = fv__P(s, i, j);
       if (s->kind[p] != TERRAIN_INSIDE) continue;
-      s->h[p] = s->nh[p];
-      s->hu[p] = s->nhu[p];
-      s->hv[p] = s->nhv[p];
+      for (int k = 0; k < nph; ++k) {
+        s->h[k][p] = s->nh[k][p];
+        s->hu[k][p] = s->nhu[k][p];
+        s->hv[k][p] = s->nhv[k][p];
+      }
       s->hp[p] = s->nhp[p];
+      if (nph == 2)
+        fv__implicit(s, p, tau, &s->hu[0][p], &s->hv[0][p], &s->hu[1][p], &s->hv[1][p], s->held[p]);
+      else if (s->held[p])
+        s->hu[0][p] = s->hv[0][p] = 0.0; /* one phase: the basal stress is Strang-split (fv_step) */
+      for (int k = 0; k < nph; ++k)
+        if (s->h[k][p] <= s->h_dry) s->hu[k][p] = s->hv[k][p] = 0.0;
     }
   double clip = 0.0;
   for (ptrdiff_t j = 0; j < s->ny; ++j) clip += s->row_sum[j];
@@ -730,58 +1003,74 @@ static double fv__stage(fv_solver *s, double dt)
 
 /* ---------------------------------------------------------------- time step */
 
-
-static void fv__copy(fv_solver *s, double *dh, double *du, double *dv, double *dp, const double *sh,
-                     const double *su, const double *sv, const double *sp)
+static void fv__copy_rows(const fv_solver *s, double *dst, const double *src)
 {
 #pragma omp parallel for schedule(static)
   for (ptrdiff_t j = 0; j < s->ny; ++j) {
     if (s->hi[j] < s->lo[j]) continue;
     ptrdiff_t a = fv__P(s, s->lo[j], j), n = s->hi[j] - s->lo[j] + 1;
-    memcpy(dh + a, sh + a, (size_t)n * sizeof(double));
-    memcpy(du + a, su + a, (size_t)n * sizeof(double));
-    memcpy(dv + a, sv + a, (size_t)n * sizeof(double));
-    memcpy(dp + a, sp + a, (size_t)n * sizeof(double));
+    memcpy(dst + a, src + a, (size_t)n * sizeof(double));
   }
 }
 
 /* Erosion over dt (Hungr's law, src/common/erosion): the bed under a moving cell is lowered by the
- * eroded thickness dz, which joins the mass at rest: H grows by dz, the momentum HU is unchanged and
- * the free surface z + H stays where it was. The relative pore pressure of the mass is kept. Then the
- * bed gradients (and g cos^2 theta) of the touched region are recomputed. */
+ * eroded thickness dz, which joins the mass at rest: depths grow by dz (split by the bed porosity
+ * between solid and water in two-phase runs), momenta are unchanged and the free surface z + H
+ * stays where it was. The relative pore pressure of the mass is kept. Then the bed gradients (and
+ * g cos^2 theta) of the touched region are recomputed. The speed that erodes is phase 0's. */
 static void fv__erosion(fv_solver *s, double dt)
 {
 #pragma omp parallel for schedule(static)
   for (ptrdiff_t j = 0; j < s->ny; ++j) {
-    double sum = 0.0;
+    double sum0 = 0.0, sum1 = 0.0;
     for (ptrdiff_t i = s->lo[j]; i <= s->hi[j]; ++i) {
-      ptrdiff_t p = fv__P(s, i, j), k = j * s->nx + i;
-      double h = s->h[p];
-      if (s->kind[p] != TERRAIN_INSIDE || h <= s->h_dry) continue;
-      double v[2] = {s->hu[p] / h, s->hv[p] / h}, hn = h;
-      double dz = erosion_step1(&s->erosion, dt, fv__bed_speed(s, p, v[0], v[1]), &s->erodible[k], &hn, v);
-      if (!(dz > 0.0)) continue;
-      s->hp[p] *= hn / h;
-      s->h[p] = hn;
+      const ptrdiff_t p = fv__P(s, i, j), k = j * s->nx + i;
+      const double h0 = s->h[0][p];
+      if (s->kind[p] != TERRAIN_INSIDE || h0 <= s->h_dry) continue;
+      double vs[2] = {s->hu[0][p] / h0, s->hv[0][p] / h0};
+      const double speed = fv__bed_speed(s, p, vs[0], vs[1]);
+      double dz, d0, d1 = 0.0;
+      if (s->nph == 2) {
+        double hs = h0, hw = s->h[1][p];
+        double vw[2] = {hw > 0.0 ? s->hu[1][p] / hw : 0.0, hw > 0.0 ? s->hv[1][p] / hw : 0.0};
+        dz = erosion_step2(&s->erosion, dt, speed, &s->erodible[k], &hs, &hw, vs, vw);
+        if (!(dz > 0.0)) continue;
+        d0 = hs - h0;
+        d1 = hw - s->h[1][p];
+        s->h[1][p] = hw;
+      } else {
+        double hn = h0;
+        dz = erosion_step1(&s->erosion, dt, speed, &s->erodible[k], &hn, vs);
+        if (!(dz > 0.0)) continue;
+        d0 = hn - h0;
+      }
+      s->hp[p] *= (h0 + d0) / h0;
+      s->h[0][p] = h0 + d0;
       s->z[p] -= dz;
       s->bed.z[k] -= dz;
-      sum += dz;
+      sum0 += d0;
+      sum1 += d1;
     }
-    s->row_sum[j] = sum;
+    s->row_sum[j] = sum0;
+    s->row_sum2[j] = sum1;
   }
-  double dz = 0.0;
-  for (ptrdiff_t j = 0; j < s->ny; ++j) dz += s->row_sum[j];
-  if (dz == 0.0) return;
-  s->eroded += dz * s->dx * s->dy;
+  double e0 = 0.0, e1 = 0.0;
+  for (ptrdiff_t j = 0; j < s->ny; ++j) {
+    e0 += s->row_sum[j];
+    e1 += s->row_sum2[j];
+  }
+  if (e0 == 0.0 && e1 == 0.0) return;
+  s->eroded[0] += e0 * s->dx * s->dy;
+  s->eroded[1] += e1 * s->dx * s->dy;
 #pragma omp parallel for schedule(static)
   for (ptrdiff_t j = 0; j < s->ny; ++j)
     for (ptrdiff_t i = s->lo[j] > 0 ? s->lo[j] - 1 : 0; i <= s->hi[j] + 1 && i < s->nx; ++i) {
-      ptrdiff_t p = fv__P(s, i, j);
+      const ptrdiff_t p = fv__P(s, i, j);
       double gx, gy;
       terrain_cell_gradient(&s->bed, i, j, &gx, &gy);
       s->zx[p] = gx;
       s->zy[p] = gy;
-      double q = s->slope_correction ? 1.0 + gx * gx + gy * gy : 1.0;
+      const double q = s->slope_correction ? 1.0 + gx * gx + gy * gy : 1.0;
       s->gc[p] = FV_G / q;
       s->cth[p] = 1.0 / sqrt(q);
     }
@@ -789,6 +1078,7 @@ static void fv__erosion(fv_solver *s, double dt)
 
 ro_status fv_step(fv_solver *s, double dt_limit, double *dt_taken)
 {
+  const int nph = s->nph;
   fv__ranges(s);
   for (ptrdiff_t j = 0; j < s->ny; ++j)
     if (s->hi[j] >= s->lo[j]) s->cell_updates += (double)(s->hi[j] - s->lo[j] + 1);
@@ -797,50 +1087,48 @@ ro_status fv_step(fv_solver *s, double dt_limit, double *dt_taken)
 #pragma omp parallel for schedule(static) reduction(max : rate)
   for (ptrdiff_t j = 0; j < s->ny; ++j)
     for (ptrdiff_t i = s->wlo[j]; i <= s->whi[j]; ++i) {
-      ptrdiff_t p = fv__P(s, i, j);
-      double h = s->h[p];
-      if (h <= s->h_dry) continue;
-      double c = sqrt(s->gc[p] * h);
-      double r = (fabs(s->hu[p] / h) + c) / s->dx + (fabs(s->hv[p] / h) + c) / s->dy;
-      if (r > rate) rate = r;
+      const ptrdiff_t p = fv__P(s, i, j);
+      const double H = fv__htot(s, p);
+      if (H <= s->h_dry) continue;
+      const double c = sqrt(s->gc[p] * H);
+      for (int a = 0; a < nph; ++a) {
+        const double h = s->h[a][p];
+        if (h <= s->h_dry) continue;
+        const double r = (fabs(s->hu[a][p] / h) + c) / s->dx + (fabs(s->hv[a][p] / h) + c) / s->dy;
+        if (r > rate) rate = r;
+      }
     }
   double dt = rate > 0.0 ? s->cfl / rate : s->dt_max;
   if (dt > s->dt_max) dt = s->dt_max;
   if (dt > dt_limit) dt = dt_limit;
 
-  /* Strang splitting: erosion and basal stress over dt/2, hyperbolic step over dt, basal stress and
-   * erosion over dt/2 */
+  /* erosion (and in one-phase runs the basal stress) by Strang splitting around the SSP-RK2 step */
   if (s->erodible) fv__erosion(s, 0.5 * dt);
-  fv__friction(s, 0.5 * dt, 0);
-  double out, clip;
+  if (nph == 1) fv__friction(s, 0.5 * dt, 0);
+  double out[FV_NPH] = {0.0, 0.0}, clip;
   if (s->order >= 2) {
-    fv__copy(s, s->h0, s->hu0, s->hv0, s->hp0, s->h, s->hu, s->hv, s->hp);
+    for (int a = 0; a < nph; ++a) {
+      fv__copy_rows(s, s->h0[a], s->h[a]);
+      fv__copy_rows(s, s->hu0[a], s->hu[a]);
+      fv__copy_rows(s, s->hv0[a], s->hv[a]);
+    }
+    fv__copy_rows(s, s->hp0, s->hp);
+    double o1[FV_NPH] = {0.0, 0.0}, o2[FV_NPH] = {0.0, 0.0};
     fv__slopes(s);
-    out = fv__fluxes(s);
-    clip = fv__stage(s, dt);
+    fv__fluxes(s, o1);
+    clip = fv__stage(s, dt, 0.0);
     fv__slopes(s);
-    out += fv__fluxes(s);
-    clip += fv__stage(s, dt);
-    out *= 0.5;
-#pragma omp parallel for schedule(static)
-    for (ptrdiff_t j = 0; j < s->ny; ++j)
-      for (ptrdiff_t i = s->lo[j]; i <= s->hi[j]; ++i) {
-        ptrdiff_t p = fv__P(s, i, j);
-        if (s->kind[p] != TERRAIN_INSIDE) continue;
-        s->h[p] = 0.5 * (s->h0[p] + s->h[p]);
-        s->hu[p] = 0.5 * (s->hu0[p] + s->hu[p]);
-        s->hv[p] = 0.5 * (s->hv0[p] + s->hv[p]);
-        s->hp[p] = 0.5 * (s->hp0[p] + s->hp[p]);
-        if (s->h[p] <= s->h_dry) s->hu[p] = s->hv[p] = 0.0;
-      }
+    fv__fluxes(s, o2);
+    clip += fv__stage(s, dt, 0.5);
+    for (int a = 0; a < nph; ++a) out[a] = 0.5 * (o1[a] + o2[a]);
   } else {
     fv__slopes(s);
-    out = fv__fluxes(s);
-    clip = fv__stage(s, dt);
+    fv__fluxes(s, out);
+    clip = fv__stage(s, dt, 0.0);
   }
-  fv__friction(s, 0.5 * dt, 1);
+  if (nph == 1) fv__friction(s, 0.5 * dt, 1);
   if (s->erodible) fv__erosion(s, 0.5 * dt);
-  s->outflow += out * dt;
+  for (int a = 0; a < nph; ++a) s->outflow[a] += out[a] * dt;
   s->clipped += clip * s->dx * s->dy;
   s->t += dt;
   s->steps++;
@@ -849,12 +1137,13 @@ ro_status fv_step(fv_solver *s, double dt_limit, double *dt_taken)
   /* no NaN or runaway leaves a step unnoticed */
   for (ptrdiff_t j = 0; j < s->ny; ++j)
     for (ptrdiff_t i = s->lo[j]; i <= s->hi[j]; ++i) {
-      ptrdiff_t p = fv__P(s, i, j);
-      double h = s->h[p];
-      int bad = !isfinite(h) || !isfinite(s->hu[p]) || !isfinite(s->hv[p]);
-      if (!bad && h > s->h_dry &&
-          s->hu[p] * s->hu[p] + s->hv[p] * s->hv[p] > FV_MAX_SPEED * FV_MAX_SPEED * h * h)
-        bad = 2;
+      const ptrdiff_t p = fv__P(s, i, j);
+      int bad = 0;
+      for (int a = 0; a < nph && !bad; ++a) {
+        const double h = s->h[a][p], qu = s->hu[a][p], qv = s->hv[a][p];
+        bad = !isfinite(h) || !isfinite(qu) || !isfinite(qv);
+        if (!bad && h > s->h_dry && qu * qu + qv * qv > FV_MAX_SPEED * FV_MAX_SPEED * h * h) bad = 2;
+      }
       if (bad)
         return ro_error(RO_EUNSTABLE,
                         "fv: the solution became unstable at t = %.6g s (step %ld, dt = %.3g s) in "
@@ -870,55 +1159,106 @@ ro_status fv_step(fv_solver *s, double dt_limit, double *dt_taken)
 
 void fv_frame(fv_solver *s, output_frame *fr)
 {
-  const double wsub = (1.0 - s->n) * (s->rho_s - s->rho_w) * FV_G; /* submerged unit weight */
+  const int two = s->nph == 2;
 #pragma omp parallel for schedule(static)
   for (ptrdiff_t j = 0; j < s->ny; ++j)
     for (ptrdiff_t i = 0; i < s->nx; ++i) {
-      ptrdiff_t p = fv__P(s, i, j), k = j * s->nx + i;
-      double h = s->h[p];
-      int wet = h > s->h_dry;
-      s->out_h[k] = h;
-      s->out_u[k] = wet ? s->hu[p] / h : 0.0;
-      s->out_v[k] = wet ? s->hv[p] / h : 0.0;
-      s->out_p[k] = wet ? fv__pratio(s, p) * wsub * h * s->cth[p] * s->cth[p] : 0.0;
+      const ptrdiff_t p = fv__P(s, i, j), k = j * s->nx + i;
+      const double h0 = s->h[0][p], h1 = two ? s->h[1][p] : 0.0, H = h0 + h1;
+      const int w0 = h0 > s->h_dry, w1 = two && h1 > s->h_dry;
+      const double u0 = w0 ? s->hu[0][p] / h0 : 0.0, v0 = w0 ? s->hv[0][p] / h0 : 0.0;
+      const double u1 = w1 ? s->hu[1][p] / h1 : 0.0, v1 = w1 ? s->hv[1][p] / h1 : 0.0;
+      s->out_h[k] = H;
+      /* pore pressure: P times the submerged weight of the column, (1 - n)(rho_s - rho_w) g cos(theta) h */
+      const double n = two ? (H > 0.0 ? h1 / H : 0.0) : s->n0;
+      const double wsub = (1.0 - n) * (s->rho_s - s->rho_w) * FV_G;
+      s->out_p[k] = w0 ? fv__pratio(s, p) * wsub * H * s->cth[p] * s->cth[p] : 0.0;
+      if (!two) {
+        s->out_u[k] = u0;
+        s->out_v[k] = v0;
+        continue;
+      }
+      /* the flow's velocity: mass-weighted mixture velocity */
+      const double m0 = s->rho_s * h0, m1 = s->rho_w * h1, m = m0 + m1;
+      s->out_u[k] = m > 0.0 && H > s->h_dry ? (m0 * u0 + m1 * u1) / m : 0.0;
+      s->out_v[k] = m > 0.0 && H > s->h_dry ? (m0 * v0 + m1 * v1) / m : 0.0;
+      s->out_hs[k] = h0;
+      s->out_hw[k] = h1;
+      s->out_n[k] = H > s->h_dry ? h1 / H : 0.0;
+      s->out_us[k] = u0;
+      s->out_vs[k] = v0;
+      s->out_uw[k] = u1;
+      s->out_vw[k] = v1;
     }
   memset(fr, 0, sizeof *fr);
   fr->depth = s->out_h;
   fr->velocity_x = s->out_u;
   fr->velocity_y = s->out_v;
   fr->pore_pressure_base = s->out_p;
+  if (two) {
+    fr->depth_solid = s->out_hs;
+    fr->depth_fluid = s->out_hw;
+    fr->porosity = s->out_n;
+    fr->velocity_solid_x = s->out_us;
+    fr->velocity_solid_y = s->out_vs;
+    fr->velocity_fluid_x = s->out_uw;
+    fr->velocity_fluid_y = s->out_vw;
+  }
 }
 
 void fv_diag(const fv_solver *s, output_diag *d)
 {
-  double vol = 0.0, ke = 0.0, hs = 0.0, hsum = 0.0, vmax = 0.0, front = -INFINITY;
+  double vol[FV_NPH] = {0.0, 0.0}, ke = 0.0, hs = 0.0, hsum = 0.0, vmax = 0.0, front = -INFINITY;
   /* serial in row order: deterministic sums whatever the thread count */
   for (ptrdiff_t j = 0; j < s->ny; ++j)
     for (ptrdiff_t i = 0; i < s->nx; ++i) {
-      ptrdiff_t p = fv__P(s, i, j);
-      double h = s->h[p];
-      if (s->kind[p] != TERRAIN_INSIDE || h <= 0.0) continue;
-      vol += h;
-      if (h <= s->h_dry) continue;
-      double sp = fv__bed_speed(s, p, s->hu[p] / h, s->hv[p] / h);
-      ke += 0.5 * h * sp * sp;
-      if (sp > s->u_stop) {
-        hs += h * sp;
-        hsum += h;
+      const ptrdiff_t p = fv__P(s, i, j);
+      if (s->kind[p] != TERRAIN_INSIDE) continue;
+      double H = 0.0;
+      for (int a = 0; a < s->nph; ++a) {
+        const double h = s->h[a][p];
+        if (h <= 0.0) continue;
+        vol[a] += h;
+        H += h;
+        if (h <= s->h_dry) continue;
+        const double sp = fv__bed_speed(s, p, s->hu[a][p] / h, s->hv[a][p] / h);
+        ke += 0.5 * s->rho_ph[a] * h * sp * sp;
+        if (sp > s->u_stop) {
+          hs += h * sp;
+          hsum += h;
+        }
+        if (sp > vmax) vmax = sp;
       }
-      if (sp > vmax) vmax = sp;
-      if (h > s->h_front) {
-        double x = s->x0 + ((double)i + 0.5) * s->dx;
+      if (H > s->h_front) {
+        const double x = s->x0 + ((double)i + 0.5) * s->dx;
         if (x > front) front = x;
       }
     }
-  double a = s->dx * s->dy;
+  const double area = s->dx * s->dy;
   memset(d, 0, sizeof *d);
-  d->volume = vol * a;
-  d->volume_solid = (1.0 - s->n) * d->volume;
-  d->volume_fluid = s->n * d->volume;
-  d->mass_error = s->volume0 > 0.0 ? (d->volume - (s->volume0 - s->outflow + s->eroded)) / s->volume0 : 0.0;
-  d->kinetic_energy = s->rho * ke * a;
+  if (s->nph == 2) {
+    d->volume_solid = vol[0] * area;
+    d->volume_fluid = vol[1] * area;
+    d->volume = d->volume_solid + d->volume_fluid;
+    /* the larger of the two phases' relative mass balance errors */
+    double worst = 0.0;
+    for (int a = 0; a < 2; ++a) {
+      const double v = a ? d->volume_fluid : d->volume_solid;
+      const double e = s->volume0[a] > 0.0
+                           ? (v - (s->volume0[a] - s->outflow[a] + s->eroded[a])) / s->volume0[a]
+                           : 0.0;
+      if (fabs(e) > fabs(worst)) worst = e;
+    }
+    d->mass_error = worst;
+  } else {
+    d->volume = vol[0] * area;
+    d->volume_solid = (1.0 - s->n0) * d->volume;
+    d->volume_fluid = s->n0 * d->volume;
+    d->mass_error = s->volume0[0] > 0.0
+                        ? (d->volume - (s->volume0[0] - s->outflow[0] + s->eroded[0])) / s->volume0[0]
+                        : 0.0;
+  }
+  d->kinetic_energy = ke * area;
   d->front_position = isfinite(front) ? front : 0.0;
   d->mean_speed = hsum > 0.0 ? hs / hsum : 0.0;
   d->max_speed = vmax;
@@ -929,10 +1269,23 @@ double fv_runout(const fv_solver *s)
   double best = 0.0;
   for (ptrdiff_t j = 0; j < s->ny; ++j)
     for (ptrdiff_t i = 0; i < s->nx; ++i) {
-      ptrdiff_t p = fv__P(s, i, j);
-      if (s->kind[p] != TERRAIN_INSIDE || s->h[p] <= s->h_front) continue;
-      double r = hypot(s->x0 + ((double)i + 0.5) * s->dx - s->x_top, s->y0 + ((double)j + 0.5) * s->dy - s->y_top);
+      const ptrdiff_t p = fv__P(s, i, j);
+      if (s->kind[p] != TERRAIN_INSIDE || fv__htot(s, p) <= s->h_front) continue;
+      const double r = hypot(s->x0 + ((double)i + 0.5) * s->dx - s->x_top,
+                             s->y0 + ((double)j + 0.5) * s->dy - s->y_top);
       if (r > best) best = r;
     }
   return best;
+}
+
+double fv_phase_volume(const fv_solver *s, int a)
+{
+  if (a < 0 || a >= s->nph) return 0.0;
+  double v = 0.0;
+  for (ptrdiff_t j = 0; j < s->ny; ++j)
+    for (ptrdiff_t i = 0; i < s->nx; ++i) {
+      const ptrdiff_t p = fv__P(s, i, j);
+      if (s->kind[p] == TERRAIN_INSIDE) v += s->h[a][p];
+    }
+  return v * s->dx * s->dy;
 }

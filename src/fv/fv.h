@@ -3,8 +3,9 @@
  * Cell-centred, unsplit 2-D; HLL fluxes on the hydrostatic reconstruction of Audusse et al. (2004)
  * with MUSCL slopes and SSP-RK2 (Heun) in time; basal stress by implicit Strang splitting through
  * src/common/rheology; static friction lock so that a mass held by friction stays exactly at rest.
- * docs/numerics.md states the scheme. One-phase (mixture) in this version; the state is laid out per
- * phase so that the two-phase system adds a second set of arrays. */
+ * docs/numerics.md states the scheme. One phase ([solver] phases = 1: the mixture) or two phases
+ * (phases = 2: solid skeleton and pore water with their own velocities, coupled by the pressure
+ * terms, the drag of src/common/drag and the basal stress on the solid). */
 #ifndef RUNOUT_FV_H
 #define RUNOUT_FV_H
 
@@ -45,6 +46,10 @@ double fv_runout(const fv_solver *s);
 
 /* Volume eroded from the bed so far (m^3); it is part of the mass balance of fv_diag. */
 double fv_eroded_volume(const fv_solver *s);
+
+/* Number of phases (1 or 2) and the volume of phase a (0 = mixture or solid, 1 = water) (m^3). */
+int fv_phases(const fv_solver *s);
+double fv_phase_volume(const fv_solver *s, int a);
 
 /* Mixture density (kg/m^3) used for energies and impact pressure. */
 double fv_density(const fv_solver *s);
