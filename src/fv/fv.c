@@ -715,7 +715,7 @@ static inline double fv__pratio(const fv_solver *s, ptrdiff_t p)
 /* The basal point of cell p as the rheology sees it. One phase: the mixture of porosity n0 and
  * density rho over its thickness. Two phases: the column of solid and water (porosity h1/H) whose
  * basal effective stress acts on the solid. */
-static inline void fv__basal(const fv_solver *s, ptrdiff_t p, rheo_point *pt, double *m_area)
+static inline void fv__basal(const fv_solver *s, ptrdiff_t p, rheo_point *pt)
 {
   const double cth = s->cth[p], h0 = s->h[0][p];
   double Hn, n, rho;
@@ -729,7 +729,6 @@ static inline void fv__basal(const fv_solver *s, ptrdiff_t p, rheo_point *pt, do
     n = s->n0;
     rho = s->rho;
   }
-  *m_area = rho * Hn;
   pt->h = Hn;
   pt->rho = rho;
   pt->g_n = FV_G * cth;
@@ -787,8 +786,7 @@ static inline int fv__implicit(const fv_solver *s, ptrdiff_t p, double tau, doub
         f = sqrt(1.0 + w * w);
       }
       rheo_point pt;
-      double m_area;
-      fv__basal(s, p, &pt, &m_area);
+      fv__basal(s, p, &pt);
       const double vs = f * Uh;
       fac = rheo_implicit_speed(&s->rheo, &pt, vs, tau, M * s->cth[p]) / vs;
     }
@@ -832,10 +830,9 @@ static void fv__friction(fv_solver *s, double dt, int second)
       if (!second && stopped && s->has_yield) {
         /* time the yield stress needed to stop the cell (exact for Coulomb) */
         rheo_point pt;
-        double m_area;
-        fv__basal(s, p, &pt, &m_area);
+        fv__basal(s, p, &pt);
         const double ty = rheo_tau_yield(&s->rheo, &pt);
-        const double ts = ty > 0.0 ? v * m_area / ty : 0.0;
+        const double ts = ty > 0.0 ? v * s->rho * pt.h / ty : 0.0; /* mass per bed area rho h cos */
         s->tdef[p] = ts < dt ? dt - ts : 0.0;
       }
     }
