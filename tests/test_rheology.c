@@ -218,6 +218,14 @@ static void t_implicit_update(void **state)
   assert_close(rheo_implicit_speed(&p, &s, 1.0, 0.1, 2000.0), 1.0 - 0.1 * dec, 1e-14, 0.0);
   assert_true(rheo_implicit_speed(&p, &s, 1.0, 1.000001 / dec, 2000.0) == 0.0);
   assert_true(rheo_implicit_speed(&p, &s, 1.0, 10.0, 2000.0) == 0.0);
+  /* which laws can hold a mass at rest */
+  assert_true(rheo_has_yield(&p));
+  p.tan_phi = 0.0;
+  assert_false(rheo_has_yield(&p));
+  rheo_params b = law(RHEO_BINGHAM);
+  b.tau_y = 10.0;
+  assert_true(rheo_has_yield(&b));
+  assert_false(rheo_has_yield(&(rheo_params){.law = RHEO_NEWTONIAN, .mu = 1.0}));
   /* frictionless: unchanged */
   rheo_params none = law(RHEO_NONE);
   assert_true(rheo_implicit_speed(&none, &s, 3.0, 10.0, 2000.0) == 3.0);

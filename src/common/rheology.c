@@ -56,6 +56,17 @@ static double rheo__bingham(double tau_y, double mu, double h, double v)
   return t;
 }
 
+int rheo_has_yield(const rheo_params *p)
+{
+  switch (p->law) {
+  case RHEO_COULOMB:
+  case RHEO_VOELLMY:
+  case RHEO_PERZYNA: return p->tan_phi > 0.0;
+  case RHEO_BINGHAM: return p->tau_y > 0.0;
+  default: return 0;
+  }
+}
+
 double rheo_tau_yield(const rheo_params *p, const rheo_point *s)
 {
   switch (p->law) {

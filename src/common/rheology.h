@@ -23,6 +23,10 @@ typedef struct {
  * (the largest resisting stress a mass at rest can mobilise). */
 double rheo_tau(const rheo_params *p, const rheo_point *s, double v);
 
+/* Whether the law, with these parameters, has a yield stress that can hold a mass at rest
+ * (Coulomb, Voellmy, Perzyna with tan_phi > 0; Bingham with tau_y > 0). */
+int rheo_has_yield(const rheo_params *p);
+
 /* Yield part only (the stress at v -> 0+). */
 double rheo_tau_yield(const rheo_params *p, const rheo_point *s);
 

@@ -198,13 +198,7 @@ ro_status fv_create(fv_solver **out, const ro_case *c, const terrain *t, const r
   s->slope_correction = c->solver.slope_correction;
   s->nph = (int)c->solver.phases;
   s->rheo = c->rheology;
-  switch (s->rheo.law) {
-  case RHEO_COULOMB:
-  case RHEO_VOELLMY:
-  case RHEO_PERZYNA: s->has_yield = s->rheo.tan_phi > 0.0; break;
-  case RHEO_BINGHAM: s->has_yield = s->rheo.tau_y > 0.0; break;
-  default: s->has_yield = 0;
-  }
+  s->has_yield = rheo_has_yield(&s->rheo);
   s->drag = c->drag;
   s->rho_s = c->material.rho_s;
   s->rho_w = c->material.rho_w;
