@@ -555,6 +555,46 @@ static void t_two_phase_conservation(void **state)
   sim_close(&s);
 }
 
+/* ------------------------------------------------------------------ consolidation */
+
+/* A uniform layer at rest with an initial excess pore pressure consolidates by the single cosine mode
+ * (seed 001 Eqs. 23-25): dp_b = dp_b0 exp(-beta t), beta = c_v pi^2 / (4 h^2), in every cell; one phase
+ * with a given c_v, two phases with c_v = k_v k_w from the Darcy permeability (seed 001 Eqs. 7-8). */
+static void consolidating_layer(int phases, const char *extra, double cv, double t_end)
+{
+  char text[1024];
+  snprintf(text, sizeof text,
+           "[terrain]\ntype = plane\nslope_deg = 0\nnx = 20\nny = 10\ndx = 1\nboundary = wall\n"
+           "[release]\ntype = box\nx_min = -1\nx_max = 100\ny_min = -1\ny_max = 100\ndepth = 2\n"
+           "porosity = 0.4\npore_pressure = 0.8\n[material]\nrho_s = 2000\nrho_w = 1000\n"
+           "[rheology]\nlaw = coulomb\ntan_phi = 0.5\n[consolidation]\nmodel = cosine\n"
+           "[solver]\nphases = %d\ndt_max = 0.05\n%s",
+           phases, extra);
+  sim s;
+  sim_open(&s, text);
+  sim_start(&s);
+  sim_run(&s, t_end);
+  output_frame fr;
+  fv_frame(s.fv, &fr);
+  const double p0 = 0.8 * 0.6 * 1000.0 * G * 2.0; /* P (1 - n)(rho_s - rho_w) g h */
+  const double beta = cv * M_PI * M_PI / 16.0, pe = p0 * exp(-beta * t_end);
+  double worst = 0.0;
+  for (ptrdiff_t k = 0; k < 200; ++k) worst = fmax(worst, fabs(fr.pore_pressure_base[k] - pe));
+  print_message("consolidating layer, %d phase(s), c_v = %.4g m^2/s: p_b %.6g Pa after %.3g s (exact %.6g, "
+                "max error %.1e relative)\n", phases, cv, fr.pore_pressure_base[105], t_end, pe, worst / pe);
+  assert_true(worst < 1e-10 * pe);
+  sim_close(&s);
+}
+
+static void t_consolidation_cosine(void **state)
+{
+  (void)state;
+  consolidating_layer(1, "[consolidation]\ncv = 0.01\n", 0.01, 100.0);
+  /* c_v = k_v kbar / (rho_w g): 8e8 Pa x 1e-4 m/s / (1000 x 9.81) */
+  consolidating_layer(2, "[drag]\nlaw = darcy\nconductivity = 1e-4\n[consolidation]\nk_v = 8e8\n",
+                      8e8 * 1e-4 / (1000.0 * G), 0.5);
+}
+
 /* ------------------------------------------------------------------ conservation, threads */
 
 static const char *spread_case =
@@ -638,6 +678,7 @@ int main(void)
       cmocka_unit_test(t_voellmy_slab),
       cmocka_unit_test(t_erosion_slab),
       cmocka_unit_test(t_mass_conservation),
+      cmocka_unit_test(t_consolidation_cosine),
       cmocka_unit_test(t_two_phase_strong_drag),
       cmocka_unit_test(t_two_phase_ritter),
       cmocka_unit_test(t_two_phase_saturated_slope),

@@ -15,6 +15,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "consol.h"
 #include "drag.h"
 #include "erosion.h"
 #include "rheology.h"
@@ -38,6 +39,8 @@ struct fv_solver {
   rheo_params rheo;
   int has_yield;             /* the law has a yield stress: static friction lock on (phase 0) */
   drag_params drag;
+  consol_params consol;      /* model: none (P carried as a ratio) or cosine (dp_b carried, seed 001) */
+  double cv;                 /* consolidation coefficient (m^2/s), cosine model */
   double rho_s, rho_w, n0, rho; /* grains, fluid, release porosity, release mixture density */
   double rho_ph[FV_NPH];     /* density of each phase's momentum: rho (one phase) or rho_s, rho_w */
   double r;                  /* rho_w / rho_s in two-phase runs, 0 in one-phase runs */
@@ -45,7 +48,8 @@ struct fv_solver {
   /* geometry (padded) */
   unsigned char *kind;       /* TERRAIN_* per cell; ghosts take the boundary kind */
   double *z, *zx, *zy, *gc, *cth;
-  /* state (padded) per phase; the step-start copy; the stage results */
+  /* state (padded) per phase; the step-start copy; the stage results. hp is h0 P (ratio, consolidation
+   * none) or h0 dp_b (Pa m, cosine model): a quantity of phase 0, transported with its mass flux */
   double *h[FV_NPH], *hu[FV_NPH], *hv[FV_NPH], *hp;
   double *h0[FV_NPH], *hu0[FV_NPH], *hv0[FV_NPH], *hp0;
   double *nh[FV_NPH], *nhu[FV_NPH], *nhv[FV_NPH], *nhp;
@@ -180,8 +184,23 @@ ro_status fv_create(fv_solver **out, const ro_case *c, const terrain *t, const r
     if (c->drag.law != DRAG_NONE && (st = drag_check(&c->drag)) != RO_OK) return st;
   }
 
+  double cv = c->consolidation.cv;
+  if (c->consolidation.model == CONSOL_FD)
+    return ro_error(RO_EUNSUPPORTED, "[consolidation] model = fd: the finite-difference columns are not "
+                    "carried by the finite-volume solver of this version; use model = cosine or none");
+  if (c->consolidation.model == CONSOL_COSINE && !(cv > 0.0)) {
+    /* c_v = k_v k_w (seed 001 Eq. 7) with the permeability of the drag law at the release porosity */
+    if (c->drag.law == DRAG_NONE)
+      return ro_error(RO_EINPUT, "[consolidation] cv = 0 asks for c_v = k_v k_w, but [drag] law = none "
+                      "gives no permeability k_w: set cv > 0 or a drag law");
+    cv = consol_cv(c->consolidation.k_v,
+                   drag_permeability(&c->drag, c->material.rho_s, c->material.rho_w, r->porosity));
+  }
+
   fv_solver *s = calloc(1, sizeof *s);
   if (!s) return ro_error(RO_ENOMEM, "fv: out of memory");
+  s->consol = c->consolidation;
+  s->cv = cv;
   s->nx = t->grid.nx;
   s->ny = t->grid.ny;
   s->W = s->nx + 2 * FV_HALO;
@@ -268,6 +287,12 @@ ro_status fv_create(fv_solver **out, const ro_case *c, const terrain *t, const r
         s->h[0][p] = d;
       }
       s->hp[p] = s->h[0][p] * r->pore_pressure;
+      if (s->consol.model == CONSOL_COSINE) {
+        /* carried as the basal excess pressure: P times the submerged weight of the column */
+        const double n = s->nph == 2 ? (d > 0.0 ? s->h[1][p] / d : 0.0) : s->n0;
+        const double ct = s->cth[p];
+        s->hp[p] *= (1.0 - n) * (s->rho_s - s->rho_w) * FV_G * ct * d * ct;
+      }
       if (d > hmax) hmax = d;
       if (d > 0.0 && t->z[k] + d > ztop) {
         ztop = t->z[k] + d;
@@ -700,9 +725,25 @@ static inline double fv__bed_speed(const fv_solver *s, ptrdiff_t p, double U, do
   return sqrt(U * U + V * V + w * w);
 }
 
+/* Submerged unit weight of the column of cell p, (1 - n)(rho_s - rho_w) g cos(theta) (Pa/m of
+ * slope-normal thickness), and the column's slope-normal thickness. */
+static inline double fv__wsub(const fv_solver *s, ptrdiff_t p, double *Hn)
+{
+  const double h0 = s->h[0][p], H = s->nph == 2 ? h0 + s->h[1][p] : h0;
+  const double n = s->nph == 2 ? (H > 0.0 ? s->h[1][p] / H : 0.0) : s->n0;
+  *Hn = H * s->cth[p];
+  return (1.0 - n) * (s->rho_s - s->rho_w) * FV_G * s->cth[p];
+}
+
+/* Relative basal excess pore pressure of cell p (0..1): the carried ratio, or the carried pressure
+ * over the submerged weight of the column (cosine model). */
 static inline double fv__pratio(const fv_solver *s, ptrdiff_t p)
 {
   double r = s->hp[p] / s->h[0][p];
+  if (s->consol.model == CONSOL_COSINE) {
+    double Hn, w = fv__wsub(s, p, &Hn);
+    r = w * Hn > 0.0 ? r / (w * Hn) : 0.0;
+  }
   return r < 0.0 ? 0.0 : (r > 1.0 ? 1.0 : r);
 }
 
@@ -1067,6 +1108,40 @@ static void fv__erosion(fv_solver *s, double dt)
     }
 }
 
+/* Consolidation over dt by the single cosine mode (seed 001 Eqs. 15-25, src/common/consol): the
+ * basal excess pressure of each cell decays at beta = c_v pi^2 / (4 h^2) with the source
+ * rho'_d g_n Dh/Dt of the column's thickness change following the solid, Dh/Dt = -h div(u_s) (the
+ * material derivative at constant porosity; div by central differences of the solid velocity). */
+static void fv__consolidation(fv_solver *s, double dt)
+{
+  const ptrdiff_t W = s->W;
+#pragma omp parallel for schedule(static)
+  for (ptrdiff_t j = 0; j < s->ny; ++j)
+    for (ptrdiff_t i = s->lo[j]; i <= s->hi[j]; ++i) {
+      const ptrdiff_t p = fv__P(s, i, j);
+      const double h0 = s->h[0][p];
+      if (s->kind[p] != TERRAIN_INSIDE || h0 <= s->h_dry) continue;
+      double div = 0.0;
+      const ptrdiff_t nb[4] = {p - 1, p + 1, p - W, p + W};
+      const double dd[2] = {s->dx, s->dy};
+      for (int d = 0; d < 2; ++d) {
+        const ptrdiff_t m = nb[2 * d], q = nb[2 * d + 1];
+        const double *hq = d == 0 ? s->hu[0] : s->hv[0];
+        const double uc = hq[p] / h0;
+        const int okm = s->kind[m] == TERRAIN_INSIDE && s->h[0][m] > s->h_dry;
+        const int okq = s->kind[q] == TERRAIN_INSIDE && s->h[0][q] > s->h_dry;
+        const double um = okm ? hq[m] / s->h[0][m] : uc, uq = okq ? hq[q] / s->h[0][q] : uc;
+        const double span = (okm ? dd[d] : 0.0) + (okq ? dd[d] : 0.0);
+        if (span > 0.0) div += (uq - um) / span;
+      }
+      double Hn;
+      const double w = fv__wsub(s, p, &Hn);
+      const double dp = s->hp[p] / h0;
+      const double dp_new = consol_cosine_step(dp, consol_beta(s->cv, Hn), -w * Hn * div, dt);
+      s->hp[p] = h0 * dp_new;
+    }
+}
+
 ro_status fv_step(fv_solver *s, double dt_limit, double *dt_taken)
 {
   const int nph = s->nph;
@@ -1095,6 +1170,7 @@ ro_status fv_step(fv_solver *s, double dt_limit, double *dt_taken)
 
   /* erosion (and in one-phase runs the basal stress) by Strang splitting around the SSP-RK2 step */
   if (s->erodible) fv__erosion(s, 0.5 * dt);
+  if (s->consol.model == CONSOL_COSINE) fv__consolidation(s, 0.5 * dt);
   if (nph == 1) fv__friction(s, 0.5 * dt, 0);
   double out[FV_NPH] = {0.0, 0.0}, clip;
   if (s->order >= 2) {
@@ -1118,6 +1194,7 @@ ro_status fv_step(fv_solver *s, double dt_limit, double *dt_taken)
     clip = fv__stage(s, dt, 0.0);
   }
   if (nph == 1) fv__friction(s, 0.5 * dt, 1);
+  if (s->consol.model == CONSOL_COSINE) fv__consolidation(s, 0.5 * dt);
   if (s->erodible) fv__erosion(s, 0.5 * dt);
   for (int a = 0; a < nph; ++a) s->outflow[a] += out[a] * dt;
   s->clipped += clip * s->dx * s->dy;
@@ -1160,10 +1237,11 @@ void fv_frame(fv_solver *s, output_frame *fr)
       const double u0 = w0 ? s->hu[0][p] / h0 : 0.0, v0 = w0 ? s->hv[0][p] / h0 : 0.0;
       const double u1 = w1 ? s->hu[1][p] / h1 : 0.0, v1 = w1 ? s->hv[1][p] / h1 : 0.0;
       s->out_h[k] = H;
-      /* pore pressure: P times the submerged weight of the column, (1 - n)(rho_s - rho_w) g cos(theta) h */
-      const double n = two ? (H > 0.0 ? h1 / H : 0.0) : s->n0;
-      const double wsub = (1.0 - n) * (s->rho_s - s->rho_w) * FV_G;
-      s->out_p[k] = w0 ? fv__pratio(s, p) * wsub * H * s->cth[p] * s->cth[p] : 0.0;
+      /* basal excess pore pressure: the carried pressure (cosine model) or P times the submerged
+       * weight of the column, (1 - n)(rho_s - rho_w) g cos(theta) h cos(theta) */
+      double Hn;
+      const double wsub = fv__wsub(s, p, &Hn);
+      s->out_p[k] = !w0 ? 0.0 : s->consol.model == CONSOL_COSINE ? s->hp[p] / h0 : fv__pratio(s, p) * wsub * Hn;
       if (!two) {
         s->out_u[k] = u0;
         s->out_v[k] = v0;
