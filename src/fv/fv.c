@@ -58,6 +58,7 @@ struct fv_solver {
   double *pu[FV_NPH], *pv[FV_NPH], *pp, *pe;
   /* limited slopes (differences per cell): depths, surface, velocities, pore-pressure ratio */
   double *sxh[FV_NPH], *sxu[FV_NPH], *sxv[FV_NPH], *sxe, *sxp;
+  double *srcu[FV_NPH], *srcv[FV_NPH]; /* in-cell terms of the momentum rates, per stage */
   double *syh[FV_NPH], *syu[FV_NPH], *syv[FV_NPH], *sye, *syp;
   /* face fluxes per phase: x-faces (i-1/2, j) at the padded index of cell (i, j); y-faces likewise.
    * fxuL / fxuR: normal momentum as the low / high side cell sees it. */
@@ -133,7 +134,7 @@ static void fv__free_all(fv_solver *s)
                       s->nh[a],   s->nhu[a],  s->nhv[a],  s->pu[a],  s->pv[a],   s->sxh[a],
                       s->sxu[a],  s->sxv[a],  s->syh[a],  s->syu[a], s->syv[a],  s->fxh[a],
                       s->fxuL[a], s->fxuR[a], s->fxv[a],  s->fyh[a], s->fyvL[a], s->fyvR[a],
-                      s->fyu[a]};
+                      s->fyu[a],  s->srcu[a], s->srcv[a]};
     for (size_t k = 0; k < sizeof arrs / sizeof arrs[0]; ++k) free(arrs[k]);
   }
   double *arrs[] = {s->hp,      s->hp0,     s->nhp,    s->tdef,   s->pp,     s->pe,
@@ -239,7 +240,7 @@ ro_status fv_create(fv_solver **out, const ro_case *c, const terrain *t, const r
                        &s->nh[a],   &s->nhu[a],  &s->nhv[a],  &s->pu[a],  &s->pv[a],   &s->sxh[a],
                        &s->sxu[a],  &s->sxv[a],  &s->syh[a],  &s->syu[a], &s->syv[a],  &s->fxh[a],
                        &s->fxuL[a], &s->fxuR[a], &s->fxv[a],  &s->fyh[a], &s->fyvL[a], &s->fyvR[a],
-                       &s->fyu[a]};
+                       &s->fyu[a],  &s->srcu[a], &s->srcv[a]};
     for (size_t k = 0; k < sizeof arrs / sizeof arrs[0]; ++k) ok = ok && fv__alloc(arrs[k], np);
   }
   {
@@ -472,35 +473,85 @@ typedef struct {
   double e, z, p;                           /* total free surface, bed, pore-pressure ratio */
 } fv__face;
 
-static inline fv__face fv__face_value(const fv_solver *s, ptrdiff_t p, int d, double sgn)
+static inline void fv__face_value(const fv_solver *s, ptrdiff_t p, int d, double sgn, fv__face *f)
 {
-  fv__face f;
   const double half = 0.5 * sgn;
   const int nph = s->nph;
-  const double *const *sh = d == 0 ? (const double *const *)s->sxh : (const double *const *)s->syh;
-  const double *const *su = d == 0 ? (const double *const *)s->sxu : (const double *const *)s->syu;
-  const double *const *sv = d == 0 ? (const double *const *)s->sxv : (const double *const *)s->syv;
+  double *const *sh = d == 0 ? s->sxh : s->syh;
+  double *const *su = d == 0 ? s->sxu : s->syu;
+  double *const *sv = d == 0 ? s->sxv : s->syv;
   const double se = d == 0 ? s->sxe[p] : s->sye[p];
   double e = s->z[p], hsum = 0.0;
+  f->h[1] = f->un[1] = f->ut[1] = 0.0;
   for (int a = 0; a < nph; ++a) {
-    double h = s->h[a][p];
+    const double h = s->h[a][p];
     e += h;
     if (h <= s->h_dry) {
-      f.h[a] = h > 0.0 ? h : 0.0;
-      f.un[a] = f.ut[a] = 0.0;
+      f->h[a] = h > 0.0 ? h : 0.0;
+      f->un[a] = f->ut[a] = 0.0;
     } else {
-      f.h[a] = fv__max(0.0, h + half * sh[a][p]);
-      double u = s->pu[a][p] + half * su[a][p], v = s->pv[a][p] + half * sv[a][p];
-      f.un[a] = d == 0 ? u : v;
-      f.ut[a] = d == 0 ? v : u;
+      f->h[a] = fv__max(0.0, h + half * sh[a][p]);
+      const double u = s->pu[a][p] + half * su[a][p], v = s->pv[a][p] + half * sv[a][p];
+      f->un[a] = d == 0 ? u : v;
+      f->ut[a] = d == 0 ? v : u;
     }
-    hsum += f.h[a];
+    hsum += f->h[a];
   }
-  for (int a = nph; a < FV_NPH; ++a) f.h[a] = f.un[a] = f.ut[a] = 0.0;
-  f.e = e + half * se;
-  f.z = f.e - hsum;
-  f.p = s->h[0][p] > s->h_dry ? s->pp[p] + half * (d == 0 ? s->sxp[p] : s->syp[p]) : 0.0;
-  return f;
+  f->e = e + half * se;
+  f->z = f->e - hsum;
+  f->p = s->h[0][p] > s->h_dry ? s->pp[p] + half * (d == 0 ? s->sxp[p] : s->syp[p]) : 0.0;
+}
+
+/* The in-cell terms of cell p per phase (centred terms of the second-order hydrostatic
+ * reconstruction with the face gravities, which cancel the face corrections exactly for water at
+ * rest; the variable-gravity terms; the in-cell part of the non-conservative coupling over the
+ * reconstructed profiles), into srcu/srcv. Once per stage, after the slopes. */
+static void fv__cell_terms(fv_solver *s)
+{
+  const ptrdiff_t W = s->W;
+  const double idx = 1.0 / s->dx, idy = 1.0 / s->dy;
+  const int nph = s->nph;
+#pragma omp parallel for schedule(static)
+  for (ptrdiff_t j = 0; j < s->ny; ++j)
+    for (ptrdiff_t i = s->lo[j]; i <= s->hi[j]; ++i) {
+      const ptrdiff_t p = fv__P(s, i, j);
+      for (int a = 0; a < nph; ++a) s->srcu[a][p] = s->srcv[a][p] = 0.0;
+      if (s->kind[p] != TERRAIN_INSIDE || fv__htot(s, p) <= s->h_dry) continue;
+      const double gW = s->kind[p - 1] == TERRAIN_INSIDE ? 0.5 * (s->gc[p - 1] + s->gc[p]) : s->gc[p];
+      const double gE = s->kind[p + 1] == TERRAIN_INSIDE ? 0.5 * (s->gc[p + 1] + s->gc[p]) : s->gc[p];
+      const double gS = s->kind[p - W] == TERRAIN_INSIDE ? 0.5 * (s->gc[p - W] + s->gc[p]) : s->gc[p];
+      const double gN = s->kind[p + W] == TERRAIN_INSIDE ? 0.5 * (s->gc[p + W] + s->gc[p]) : s->gc[p];
+      if (s->order < 2) {
+        /* first order: only the variable-gravity term remains (face values equal the cell value) */
+        for (int a = 0; a < nph; ++a) {
+          if (s->h[a][p] <= s->h_dry) continue;
+          const double P = fv__Pi(s, a, s->h[0][p], nph == 2 ? s->h[1][p] : 0.0);
+          s->srcu[a][p] = (gE - gW) * P * idx;
+          s->srcv[a][p] = (gN - gS) * P * idy;
+        }
+        continue;
+      }
+      fv__face fW, fE, fS, fN;
+      fv__face_value(s, p, 0, -1.0, &fW);
+      fv__face_value(s, p, 0, 1.0, &fE);
+      fv__face_value(s, p, 1, -1.0, &fS);
+      fv__face_value(s, p, 1, 1.0, &fN);
+      for (int a = 0; a < nph; ++a) {
+        if (s->h[a][p] <= s->h_dry) continue;
+        const double PW = fv__Pi(s, a, fW.h[0], fW.h[1]), PE = fv__Pi(s, a, fE.h[0], fE.h[1]);
+        const double PS = fv__Pi(s, a, fS.h[0], fS.h[1]), PN = fv__Pi(s, a, fN.h[0], fN.h[1]);
+        double du = (-0.5 * (gW + gE) * 0.5 * (fW.h[a] + fE.h[a]) * (fE.z - fW.z) + 0.5 * (gE - gW) * (PE + PW)) * idx;
+        double dv = (-0.5 * (gS + gN) * 0.5 * (fS.h[a] + fN.h[a]) * (fN.z - fS.z) + 0.5 * (gN - gS) * (PN + PS)) * idy;
+        if (nph == 2) {
+          const int o = 1 - a;                 /* the other phase */
+          const double c = a == 0 ? s->r : 1.0; /* r g h0 d(h1) for the solid, g h1 d(h0) for the water */
+          du -= c * 0.5 * (gW + gE) * 0.5 * (fW.h[a] + fE.h[a]) * (fE.h[o] - fW.h[o]) * idx;
+          dv -= c * 0.5 * (gS + gN) * 0.5 * (fS.h[a] + fN.h[a]) * (fN.h[o] - fS.h[o]) * idy;
+        }
+        s->srcu[a][p] = du;
+        s->srcv[a][p] = dv;
+      }
+    }
 }
 
 /* ---------------------------------------------------------------- fluxes */
@@ -530,7 +581,7 @@ static inline void fv__hll(const fv_solver *s, double g, const fv__face *L, cons
       firstR = 0;
     }
   }
-  for (int a = 0; a < nph; ++a) Fh[a] = Fn[a] = Ft[a] = 0.0;
+  Fh[0] = Fn[0] = Ft[0] = Fh[1] = Fn[1] = Ft[1] = 0.0; /* arrays of FV_NPH; no memset call */
   *Fp = 0.0;
   if (HL <= 0.0 && HR <= 0.0) return;
   const double cL = sqrt(g * HL), cR = sqrt(g * HR);
@@ -599,7 +650,8 @@ static inline void fv__face_flux(const fv_solver *s, ptrdiff_t a, ptrdiff_t b, i
 {
   const int nph = s->nph;
   const unsigned char ka = s->kind[a], kb = s->kind[b];
-  for (int q = 0; q < nph; ++q) Fh[q] = FnA[q] = FnB[q] = Ft[q] = out[q] = 0.0;
+  Fh[0] = FnA[0] = FnB[0] = Ft[0] = out[0] = 0.0; /* arrays of FV_NPH; no memset call */
+  Fh[1] = FnA[1] = FnB[1] = Ft[1] = out[1] = 0.0;
   *Fp = 0.0;
   if (ka != TERRAIN_INSIDE && kb != TERRAIN_INSIDE) return;
   fv__face L, R;
@@ -608,15 +660,17 @@ static inline void fv__face_flux(const fv_solver *s, ptrdiff_t a, ptrdiff_t b, i
   if (ka == TERRAIN_INSIDE && kb == TERRAIN_INSIDE) {
     /* nothing moves between two dry cells (a film thinner than h_dry is at rest) */
     if (fv__htot(s, a) <= s->h_dry && fv__htot(s, b) <= s->h_dry) return;
-    L = fv__face_value(s, a, d, 1.0);
-    R = fv__face_value(s, b, d, -1.0);
+    fv__face_value(s, a, d, 1.0, &L);
+    fv__face_value(s, b, d, -1.0, &R);
     g = 0.5 * (s->gc[a] + s->gc[b]);
   } else {
     /* one side is a wall (mirror state) or an open boundary (outgoing-only transmissive state) */
     const int inside_low = ka == TERRAIN_INSIDE;
     const ptrdiff_t c = inside_low ? a : b;
     const unsigned char other = inside_low ? kb : ka;
-    fv__face F = fv__face_value(s, c, d, inside_low ? 1.0 : -1.0), M = F;
+    fv__face F, M;
+    fv__face_value(s, c, d, inside_low ? 1.0 : -1.0, &F);
+    M = F;
     sg = inside_low ? 1.0 : -1.0; /* outward normal sign */
     wall = other == TERRAIN_WALL;
     for (int q = 0; q < nph; ++q) M.un[q] = wall ? -F.un[q] : (sg * F.un[q] > 0.0 ? F.un[q] : 0.0);
@@ -878,8 +932,8 @@ static void fv__friction(fv_solver *s, double dt, int second)
 /* Faces of a cell, as bits of the mask that fv__rates skips for phase 0. */
 enum { FV_WEST = 1, FV_EAST = 2, FV_SOUTH = 4, FV_NORTH = 8 };
 
-/* Explicit rates of cell p, phase a, from the face fluxes and the well-balanced in-cell source
- * terms; the faces in `skip` carry nothing for phase 0 (static friction lock). */
+/* Explicit rates of cell p, phase a, from the face fluxes and the in-cell terms of fv__cell_terms;
+ * the faces in `skip` carry nothing for phase 0 (static friction lock). */
 static inline void fv__rates(const fv_solver *s, ptrdiff_t p, int a, unsigned skip, double *rh,
                              double *ru, double *rv, double *rp)
 {
@@ -897,36 +951,8 @@ static inline void fv__rates(const fv_solver *s, ptrdiff_t p, int a, unsigned sk
   double du = -(eu - wu) * idx - (nu - su) * idy;
   double dv = -(ev - wv) * idx - (nv - sv) * idy;
   if (rp) *rp = -(ep - wp) * idx - (np - sp) * idy;
-  const double H = fv__htot(s, p);
-  if (H > s->h_dry && s->h[a][p] > s->h_dry) {
-    const double gW = s->kind[p - 1] == TERRAIN_INSIDE ? 0.5 * (s->gc[p - 1] + s->gc[p]) : s->gc[p];
-    const double gE = s->kind[p + 1] == TERRAIN_INSIDE ? 0.5 * (s->gc[p + 1] + s->gc[p]) : s->gc[p];
-    const double gS = s->kind[p - W] == TERRAIN_INSIDE ? 0.5 * (s->gc[p - W] + s->gc[p]) : s->gc[p];
-    const double gN = s->kind[p + W] == TERRAIN_INSIDE ? 0.5 * (s->gc[p + W] + s->gc[p]) : s->gc[p];
-    if (s->order >= 2) {
-      /* centred in-cell terms of the second-order hydrostatic reconstruction with the face gravities
-       * (they cancel the face corrections exactly for water at rest), and the in-cell part of the
-       * non-conservative coupling terms over the reconstructed profiles */
-      const fv__face fW = fv__face_value(s, p, 0, -1.0), fE = fv__face_value(s, p, 0, 1.0);
-      const fv__face fS = fv__face_value(s, p, 1, -1.0), fN = fv__face_value(s, p, 1, 1.0);
-      const double bW = fW.z, bE = fE.z, bS = fS.z, bN = fN.z;
-      const double PW = fv__Pi(s, a, fW.h[0], fW.h[1]), PE = fv__Pi(s, a, fE.h[0], fE.h[1]);
-      const double PS = fv__Pi(s, a, fS.h[0], fS.h[1]), PN = fv__Pi(s, a, fN.h[0], fN.h[1]);
-      du += (-0.5 * (gW + gE) * 0.5 * (fW.h[a] + fE.h[a]) * (bE - bW) + 0.5 * (gE - gW) * (PE + PW)) * idx;
-      dv += (-0.5 * (gS + gN) * 0.5 * (fS.h[a] + fN.h[a]) * (bN - bS) + 0.5 * (gN - gS) * (PN + PS)) * idy;
-      if (s->nph == 2) {
-        const int o = 1 - a;                 /* the other phase */
-        const double c = a == 0 ? s->r : 1.0; /* r g h0 d(h1) for the solid, g h1 d(h0) for the water */
-        du -= c * 0.5 * (gW + gE) * 0.5 * (fW.h[a] + fE.h[a]) * (fE.h[o] - fW.h[o]) * idx;
-        dv -= c * 0.5 * (gS + gN) * 0.5 * (fS.h[a] + fN.h[a]) * (fN.h[o] - fS.h[o]) * idy;
-      }
-    } else {
-      /* first order: only the variable-gravity term remains (face values equal the cell value) */
-      const double P = fv__Pi(s, a, s->h[0][p], s->nph == 2 ? s->h[1][p] : 0.0);
-      du += (gE - gW) * P * idx;
-      dv += (gN - gS) * P * idy;
-    }
-  }
+  du += s->srcu[a][p];
+  dv += s->srcv[a][p];
   *rh = dh;
   *ru = du;
   *rv = dv;
@@ -1182,14 +1208,17 @@ ro_status fv_step(fv_solver *s, double dt_limit, double *dt_taken)
     fv__copy_rows(s, s->hp0, s->hp);
     double o1[FV_NPH] = {0.0, 0.0}, o2[FV_NPH] = {0.0, 0.0};
     fv__slopes(s);
+    fv__cell_terms(s);
     fv__fluxes(s, o1);
     clip = fv__stage(s, dt, 0.0);
     fv__slopes(s);
+    fv__cell_terms(s);
     fv__fluxes(s, o2);
     clip += fv__stage(s, dt, 0.5);
     for (int a = 0; a < nph; ++a) out[a] = 0.5 * (o1[a] + o2[a]);
   } else {
     fv__slopes(s);
+    fv__cell_terms(s);
     fv__fluxes(s, out);
     clip = fv__stage(s, dt, 0.0);
   }
