@@ -78,13 +78,18 @@ tests_test_sph_LDADD = $(TEST_LIBS)
 TESTS = $(check_PROGRAMS) tests/test_cli.sh
 
 # ---- benchmarks (not tests): `make benchmarks` ----
-EXTRA_PROGRAMS = benchmarks/fv-throughput/fv_throughput
+EXTRA_PROGRAMS = benchmarks/fv-throughput/fv_throughput benchmarks/sph-throughput/sph_throughput
 benchmarks_fv_throughput_fv_throughput_SOURCES = benchmarks/fv-throughput/fv_throughput.c
 benchmarks_fv_throughput_fv_throughput_LDADD = src/librunout.la $(RO_LIBS)
+benchmarks_sph_throughput_sph_throughput_SOURCES = benchmarks/sph-throughput/sph_throughput.c
+benchmarks_sph_throughput_sph_throughput_CPPFLAGS = $(AM_CPPFLAGS) \
+	-DSPH_BENCH_CFLAGS='"$(CFLAGS) $(OPENMP_CFLAGS)"'
+benchmarks_sph_throughput_sph_throughput_LDADD = src/librunout.la $(RO_LIBS)
 
 benchmarks: $(EXTRA_PROGRAMS)
 	@echo "FV throughput (CFLAGS: $(CFLAGS) $(OPENMP_CFLAGS)):"
 	@for t in 1 2; do ./benchmarks/fv-throughput/fv_throughput --threads $$t || exit 1; done
+	@echo "SPH throughput (CFLAGS: $(CFLAGS) $(OPENMP_CFLAGS)):"; for t in 1 2; do ./benchmarks/sph-throughput/sph_throughput --threads $$t || exit 1; done
 .PHONY: benchmarks
 AM_TESTS_ENVIRONMENT = RUNOUT='$(abs_top_builddir)/runout$(EXEEXT)'; export RUNOUT; \
 	RO_TEST_DATA='$(abs_top_srcdir)/tests/data'; export RO_TEST_DATA; OMP_NUM_THREADS=2; export OMP_NUM_THREADS;

@@ -1,5 +1,6 @@
 /* run.c -- one run of a case (see run.h): build terrain and release, check that this version can
- * run the case, then time-step the solver and hand snapshots to the output module. */
+ * run the case, then time-step the solver of [solver] method (finite volumes or SPH, through one
+ * small table of functions) and hand snapshots to the output module. */
 #include "run.h"
 
 #include <math.h>
@@ -8,8 +9,10 @@
 #include <string.h>
 
 #include "caseio.h"
+#include "erosion.h"
 #include "fv/fv.h"
 #include "log.h"
+#include "sph/sph.h"
 #include "output.h"
 #include "release.h"
 #include "terrain.h"
@@ -24,19 +27,21 @@ static void run__on_signal(int sig)
 
 ro_status run_check_supported(const ro_case *c)
 {
-  if (c->solver.method == SOLVER_SPH)
-    return ro_error(RO_EUNSUPPORTED, "%s: [solver] method = sph: the SPH node-set solver is not part of "
-                    "this version yet; use method = fv", c->path);
-  if (c->solver.phases != 1)
-    return ro_error(RO_EUNSUPPORTED, "%s: [solver] phases = %d: two-phase runs are not part of this "
-                    "version yet; use phases = 1 (mixture)", c->path, c->solver.phases);
-  if (c->drag.law != DRAG_NONE)
+  const int sph = c->solver.method == SOLVER_SPH;
+  if (c->solver.phases == 2 && sph)
+    return ro_error(RO_EUNSUPPORTED, "%s: [solver] phases = 2 with method = sph: the SPH solver of this "
+                    "version is one-phase; use method = fv for two phases", c->path);
+  if (c->solver.phases == 1 && c->drag.law != DRAG_NONE)
     return ro_error(RO_EINPUT, "%s: [drag] law is set but drag acts between two phases; a one-phase "
-                    "run needs law = none", c->path);
-  if (c->consolidation.model != CONSOL_NONE)
-    return ro_error(RO_EUNSUPPORTED, "%s: [consolidation] model: consolidation of the basal pore "
-                    "pressure is not part of this version yet; use model = none (the relative pore "
-                    "pressure is then carried unchanged with the mass)", c->path);
+                    "run needs law = none (or [solver] phases = 2)", c->path);
+  if (c->consolidation.model == CONSOL_FD)
+    return ro_error(RO_EUNSUPPORTED, "%s: [consolidation] model = fd: the finite-difference columns are "
+                    "not carried by the solvers of this version yet; use model = cosine (finite volumes) "
+                    "or none", c->path);
+  if (c->consolidation.model == CONSOL_COSINE && sph)
+    return ro_error(RO_EUNSUPPORTED, "%s: [consolidation] model = cosine with method = sph: the SPH "
+                    "solver of this version carries the relative pore pressure unchanged; use "
+                    "method = fv or model = none", c->path);
   if (c->erosion.law != EROSION_NONE && !(c->erosion.max_depth > 0.0))
     return ro_error(RO_EINPUT, "%s: [erosion] law = hungr with max_depth = 0: nothing can be eroded; "
                     "set [erosion] max_depth > 0 m", c->path);
@@ -44,7 +49,56 @@ ro_status run_check_supported(const ro_case *c)
   if (screens)
     return ro_error(RO_EUNSUPPORTED, "%s: [screens]: drainage screens act through the fd consolidation "
                     "columns, which the solvers of this version do not run yet", c->path);
+  if (c->solver.method == SOLVER_SPH && c->erosion.law != EROSION_NONE)
+    return ro_error(RO_EUNSUPPORTED, "%s: [erosion] law = %s with [solver] method = sph: the SPH solver "
+                    "of this version has no erosion; use method = fv or [erosion] law = none", c->path,
+                    erosion_name(c->erosion.law));
   return RO_OK;
+}
+
+/* The solver of a run behind one table of functions (FV and SPH have the same shape of API). */
+typedef struct {
+  const char *name;
+  void (*destroy)(void *s);
+  ro_status (*step)(void *s, double dt_limit, double *dt);
+  double (*time)(void *s);
+  long (*steps)(void *s);
+  void (*frame)(void *s, output_frame *fr);
+  void (*diag)(void *s, output_diag *d);
+  double (*runout)(void *s);
+  double (*density)(void *s);
+} run__solver;
+
+static void run__fv_free(void *s) { fv_free(s); }
+static ro_status run__fv_step(void *s, double lim, double *dt) { return fv_step(s, lim, dt); }
+static double run__fv_time(void *s) { return fv_time(s); }
+static long run__fv_steps(void *s) { return fv_steps(s); }
+static void run__fv_frame(void *s, output_frame *fr) { fv_frame(s, fr); }
+static void run__fv_diag(void *s, output_diag *d) { fv_diag(s, d); }
+static double run__fv_runout(void *s) { return fv_runout(s); }
+static double run__fv_density(void *s) { return fv_density(s); }
+static const run__solver run__fv = {"fv", run__fv_free, run__fv_step, run__fv_time, run__fv_steps,
+                                    run__fv_frame, run__fv_diag, run__fv_runout, run__fv_density};
+
+static void run__sph_free(void *s) { sph_free(s); }
+static ro_status run__sph_step(void *s, double lim, double *dt) { return sph_step(s, lim, dt); }
+static double run__sph_time(void *s) { return sph_time(s); }
+static long run__sph_steps(void *s) { return sph_steps(s); }
+static void run__sph_frame(void *s, output_frame *fr) { sph_frame(s, fr); }
+static void run__sph_diag(void *s, output_diag *d) { sph_diag(s, d); }
+static double run__sph_runout(void *s) { return sph_runout(s); }
+static double run__sph_density(void *s) { return sph_density(s); }
+static const run__solver run__sph = {"sph", run__sph_free, run__sph_step, run__sph_time,
+                                     run__sph_steps, run__sph_frame, run__sph_diag, run__sph_runout,
+                                     run__sph_density};
+
+/* After a snapshot of an SPH run: its node data. */
+static ro_status run__nodes(const run__solver *sv, void *s, output_file *of)
+{
+  if (sv != &run__sph) return RO_OK;
+  output_nodes nd;
+  sph_nodes(s, &nd);
+  return output_write_nodes(of, &nd);
 }
 
 /* CSV path: the case's [output] csv, or the netCDF path with .csv instead of .nc. */
@@ -69,7 +123,8 @@ ro_status run_case(const ro_case *c, const char *out_path, run_summary *sum)
 
   terrain t = {0};
   release r = {0};
-  fv_solver *fv = NULL;
+  const run__solver *sv = c->solver.method == SOLVER_SPH ? &run__sph : &run__fv;
+  void *sol = NULL;
   output_file *of = NULL;
   char csv[RO_PATH_MAX];
 
@@ -77,19 +132,32 @@ ro_status run_case(const ro_case *c, const char *out_path, run_summary *sum)
   if (st != RO_OK) goto done;
   st = release_build(&r, c, &t);
   if (st != RO_OK) goto done;
-  st = fv_create(&fv, c, &t, &r);
+  if (sv == &run__sph) {
+    sph_solver *p = NULL;
+    st = sph_create(&p, c, &t, &r);
+    sol = p;
+    if (st == RO_OK)
+      ro_info("runout: sph: %td nodes on a %g m lattice; node volumes scaled by %.9f to the release "
+              "volume %.6g m^3\n", sph_node_capacity(p), sph_spacing(p), sph_volume_scale(p),
+              r.volume);
+  } else {
+    fv_solver *p = NULL;
+    st = fv_create(&p, c, &t, &r);
+    sol = p;
+  }
   if (st != RO_OK) goto done;
 
   snprintf(sum->output, sizeof sum->output, "%s", out_path ? out_path : c->output.file);
   run__csv_path(c, sum->output, csv, sizeof csv);
   output_meta meta = {
       .title = c->output.title[0] ? c->output.title : NULL,
-      .solver = "fv",
+      .solver = sv->name,
       .case_text = c->text ? c->text : "",
       .case_path = c->path,
-      .two_phase = 0,
-      .rho = fv_density(fv),
+      .two_phase = c->solver.phases == 2,
+      .rho = sv->density(sol),
       .deflate = c->output.deflate,
+      .n_nodes = sv == &run__sph ? sph_node_capacity(sol) : 0,
   };
   st = output_open(&of, sum->output, csv, &t, &meta);
   if (st != RO_OK) goto done;
@@ -100,47 +168,50 @@ ro_status run_case(const ro_case *c, const char *out_path, run_summary *sum)
 
   output_frame fr;
   output_diag d;
-  fv_frame(fv, &fr);
-  fv_diag(fv, &d);
+  sv->frame(sol, &fr);
+  sv->diag(sol, &d);
   st = output_write(of, 0.0, &fr, &d);
+  if (st == RO_OK) st = run__nodes(sv, sol, of);
   double vmax = d.max_speed;
   const double t_end = c->solver.t_end, every = c->output.interval;
   long n_out = 1;
   double wall0 = ro_wall_time(), last_draw = 0.0;
   int written_now = 1;
-  while (st == RO_OK && fv_time(fv) < t_end * (1.0 - 1e-12)) {
+  while (st == RO_OK && sv->time(sol) < t_end * (1.0 - 1e-12)) {
     double t_next = fmin(t_end, (double)n_out * every);
     double dt;
-    st = fv_step(fv, t_next - fv_time(fv), &dt);
+    st = sv->step(sol, t_next - sv->time(sol), &dt);
     if (st != RO_OK) break; /* the file keeps the last good snapshot */
     written_now = 0;
-    fv_frame(fv, &fr);
+    sv->frame(sol, &fr);
     output_track_maxima(of, &fr);
     double now = ro_wall_time() - wall0;
-    if (fv_time(fv) >= t_next * (1.0 - 1e-12)) {
-      fv_diag(fv, &d);
+    if (sv->time(sol) >= t_next * (1.0 - 1e-12)) {
+      sv->diag(sol, &d);
       if (d.max_speed > vmax) vmax = d.max_speed;
-      st = output_write(of, fv_time(fv), &fr, &d);
+      st = output_write(of, sv->time(sol), &fr, &d);
+      if (st == RO_OK) st = run__nodes(sv, sol, of);
       written_now = 1;
       ++n_out;
       if (st == RO_OK && c->solver.stop_speed > 0.0 && d.max_speed < c->solver.stop_speed) {
         ro_info("runout: the mass came to rest (max speed %.3g m/s < stop_speed) at t = %.3f s\n",
-                d.max_speed, fv_time(fv));
+                d.max_speed, sv->time(sol));
         break;
       }
     }
     if (now - last_draw > 0.25) {
-      ro_progress(fv_time(fv), t_end, fv_steps(fv), dt, now);
+      ro_progress(sv->time(sol), t_end, sv->steps(sol), dt, now);
       last_draw = now;
     }
     if (run__interrupted) {
       if (!written_now) {
-        fv_diag(fv, &d);
-        st = output_write(of, fv_time(fv), &fr, &d);
+        sv->diag(sol, &d);
+        st = output_write(of, sv->time(sol), &fr, &d);
+        if (st == RO_OK) st = run__nodes(sv, sol, of);
       }
       if (st == RO_OK)
         st = ro_error(RO_EINTERRUPT, "interrupted at t = %.3f s; %s holds the state at that time",
-                      fv_time(fv), sum->output);
+                      sv->time(sol), sum->output);
       break;
     }
   }
@@ -148,12 +219,12 @@ ro_status run_case(const ro_case *c, const char *out_path, run_summary *sum)
   signal(SIGINT, old_int);
   signal(SIGTERM, old_term);
 
-  fv_diag(fv, &d);
-  sum->steps = fv_steps(fv);
+  sv->diag(sol, &d);
+  sum->steps = sv->steps(sol);
   sum->wall = ro_wall_time() - wall0;
-  sum->t_final = fv_time(fv);
+  sum->t_final = sv->time(sol);
   sum->mass_error = d.mass_error;
-  sum->runout = fv_runout(fv);
+  sum->runout = sv->runout(sol);
   sum->max_speed = fmax(vmax, d.max_speed);
   {
     ro_status cst = output_close(of);
@@ -163,7 +234,7 @@ ro_status run_case(const ro_case *c, const char *out_path, run_summary *sum)
 
 done:
   if (of) output_close(of);
-  fv_free(fv);
+  if (sol) sv->destroy(sol);
   release_clean(&r);
   terrain_clean(&t);
   return st;

@@ -14,7 +14,7 @@
 #include "caseio.h"
 #include "status.h"
 
-#define N_KEYS 78 /* keys in the table of caseio.c and in docs/case-file.md */
+#define N_KEYS 83 /* keys in the table of caseio.c and in docs/case-file.md */
 
 /* ---- helpers ---- */
 
@@ -280,6 +280,10 @@ static void t_defaults(void **state)
   assert_int_equal(c.solver.threads, 0);
   assert_close(c.solver.stop_speed, 0, 0, 0);
 
+  assert_close(c.sph.spacing, 0, 0, 0);
+  assert_close(c.sph.kappa, 1.3, 0, 0);
+  assert_int_equal(c.sph.kernel, SPH_KERNEL_CUBIC);
+
   assert_string_equal(c.output.file, "runout.nc");
   assert_string_equal(c.output.csv, "");
   assert_close(c.output.interval, 1, 0, 0);
@@ -347,6 +351,8 @@ static const char full_case[] =
     "depth = 4.25\n"
     "porosity = 0.35\n"
     "pore_pressure = 0.8\n"
+    "boxes = 0 1 0 1 1 0.3\n"
+    "level = 12\n"
     "\n"
     "[material]\n"
     "rho_s = 2650\n"
@@ -402,6 +408,11 @@ static const char full_case[] =
     "slope_correction = off\n"
     "threads = 4\n"
     "stop_speed = 0.02\n"
+    "\n"
+    "[sph]\n"
+    "spacing = 0.5\n"
+    "kappa = 1.5\n"
+    "kernel = wendland\n"
     "\n"
     "[output]\n"
     "file = out/run.nc\n"
@@ -500,6 +511,10 @@ static void t_full_case(void **state)
   assert_int_equal(c.solver.threads, 4);
   assert_close(c.solver.stop_speed, 0.02, 0, 0);
 
+  assert_close(c.sph.spacing, 0.5, 0, 0);
+  assert_close(c.sph.kappa, 1.5, 0, 0);
+  assert_int_equal(c.sph.kernel, SPH_KERNEL_WENDLAND);
+
   assert_string_equal(c.output.file, "out/run.nc");
   assert_string_equal(c.output.csv, "out/diag.csv");
   assert_close(c.output.interval, 2.5, 0, 0);
@@ -544,6 +559,8 @@ static void t_enum_names(void **state)
       {"[solver]\nmethod = fv\n", offsetof(ro_case, solver.method), SOLVER_FV},
       {"[solver]\nlimiter = mc\n", offsetof(ro_case, solver.limiter), LIMITER_MC},
       {"[solver]\nlimiter = vanleer\n", offsetof(ro_case, solver.limiter), LIMITER_VANLEER},
+      {"[sph]\nkernel = cubic\n", offsetof(ro_case, sph.kernel), SPH_KERNEL_CUBIC},
+      {"[sph]\nkernel = wendland\n", offsetof(ro_case, sph.kernel), SPH_KERNEL_WENDLAND},
   };
   (void)state;
   for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
@@ -779,7 +796,7 @@ static void t_error_keys(void **state)
   EXPECT_MESSAGE("[terrain]\nnx = 10\n[solvr]\n", "case.ini:3: unknown section [solvr] (did you mean [solver]?)");
   EXPECT_MESSAGE("[numerics]\n",
                  "case.ini:1: unknown section [numerics]; sections: terrain, release, material, "
-                 "rheology, drag, consolidation, erosion, screens, solver, output");
+                 "rheology, drag, consolidation, erosion, screens, solver, sph, output");
   /* duplicates, also across repeated section headers */
   EXPECT_MESSAGE("[solver]\ncfl = 0.4\n[output]\nfile = a.nc\n[solver]\ncfl = 0.5\n",
                  "case.ini:6: [solver] cfl = 0.5: duplicate key (first set on line 2)");

@@ -75,9 +75,9 @@ contains "$tmp/err" "did you mean" "unknown key gets a suggestion"
 
 expect 2 "missing case file" -- "$RUNOUT" run "$tmp/nonexistent.ini"
 
-printf '[solver]\nmethod = sph\n' | cat "$tmp/good.ini" - >"$tmp/sph.ini"
-expect 2 "a solver this version lacks" -- "$RUNOUT" run "$tmp/sph.ini" -o "$tmp/sph.nc"
-n=$((n + 1)); if [ -e "$tmp/sph.nc" ]; then echo "FAIL: unsupported case wrote a file"; fails=$((fails + 1)); else echo "ok: unsupported case writes nothing"; fi
+printf '[consolidation]\nmodel = fd\n' | cat "$tmp/good.ini" - >"$tmp/fd.ini"
+expect 2 "a feature this version lacks (fd columns)" -- "$RUNOUT" run "$tmp/fd.ini" -o "$tmp/fd.nc"
+n=$((n + 1)); if [ -e "$tmp/fd.nc" ]; then echo "FAIL: unsupported case wrote a file"; fails=$((fails + 1)); else echo "ok: unsupported case writes nothing"; fi
 
 expect 0 "a small run" -- "$RUNOUT" -q --threads 2 run "$tmp/good.ini" -o "$tmp/good.nc"
 n=$((n + 1)); if [ -s "$tmp/good.nc" ] && [ -s "$tmp/good.csv" ]; then echo "ok: run wrote .nc and .csv"; else echo "FAIL: run output missing"; fails=$((fails + 1)); fi
@@ -87,6 +87,15 @@ if command -v ncdump >/dev/null 2>&1; then
   contains "$tmp/hdr" ':Conventions = "CF-1.8"' "output is CF-1.8"
   contains "$tmp/hdr" "double max_depth(y, x)" "output has the maxima maps"
   contains "$tmp/hdr" "runout_case" "output carries the case text"
+fi
+
+# a two-phase run writes the phase fields
+printf '[solver]\nphases = 2\n[drag]\nlaw = anderson\nv_t = 1e-3\n' | cat "$tmp/good.ini" - >"$tmp/two.ini"
+expect 0 "a two-phase run" -- "$RUNOUT" -q run "$tmp/two.ini" -o "$tmp/two.nc"
+if command -v ncdump >/dev/null 2>&1; then
+  ncdump -h "$tmp/two.nc" >"$tmp/hdr2"
+  contains "$tmp/hdr2" "double depth_solid(time, y, x)" "two-phase output has depth_solid"
+  contains "$tmp/hdr2" "double velocity_fluid_x(time, y, x)" "two-phase output has velocity_fluid_x"
 fi
 
 # a run on an output folder that does not exist fails cleanly with exit 1

@@ -751,6 +751,114 @@ static void t_bad_input(void **state)
   free_terrain(&t);
 }
 
+/* SPH node variables: the node dimension, every node variable per snapshot with fill for nodes that
+ * have left, node_volume written once, attributes, and the error paths of output_write_nodes. */
+static void t_nodes(void **state)
+{
+  enum { NN = 5 };
+  char nc[64], csv[64];
+  terrain t;
+  output_meta meta = make_meta(0, 3);
+  output_file *f = NULL;
+  double x[2][NN], y[2][NN], vx[2][NN], vy[2][NN], h[2][NN], pp[NN], vol[NN], set[NN];
+  unsigned char active[NN] = {1, 1, 1, 0, 1};
+  int ncid, dim;
+  size_t len;
+  (void)state;
+  for (int k = 0; k < NN; k++) {
+    for (int s = 0; s < 2; s++) {
+      x[s][k] = 100.0 + 1.5 * k + s;
+      y[s][k] = 200.0 + 0.25 * k - s;
+      vx[s][k] = 0.5 * k - s;
+      vy[s][k] = -0.125 * k + 2 * s;
+      h[s][k] = 0.75 + 0.5 * k + s;
+    }
+    pp[k] = 1000.0 * k;
+    vol[k] = 2.5 + k;
+    set[k] = k % 2;
+  }
+  temp_path(nc, sizeof nc);
+  temp_path(csv, sizeof csv);
+  make_terrain(&t, 0);
+  meta.n_nodes = -1;
+  assert_int_equal(output_open(&f, nc, csv, &t, &meta), RO_EINPUT);
+  meta.n_nodes = NN;
+  assert_int_equal(output_open(&f, nc, csv, &t, &meta), RO_OK);
+  output_nodes nd = {.n = NN, .x = x[0], .y = y[0], .velocity_x = vx[0], .velocity_y = vy[0],
+                     .depth = h[0], .volume = vol};
+  assert_int_equal(output_write_nodes(f, &nd), RO_EINPUT); /* before the first snapshot */
+  write_frames(f, 1, 0, 0);
+  assert_int_equal(output_write_nodes(f, &nd), RO_OK);     /* all active, no pore pressure, set 0 */
+  write_frames(f, 1, 0, 0);
+  nd = (output_nodes){.n = NN, .active = active, .x = x[1], .y = y[1], .velocity_x = vx[1],
+                      .velocity_y = vy[1], .depth = h[1], .pore_pressure = pp, .set = set,
+                      .volume = vol};
+  nd.n = NN - 1;
+  assert_int_equal(output_write_nodes(f, &nd), RO_EINPUT); /* wrong length */
+  nd.n = NN;
+  nd.depth = NULL;
+  assert_int_equal(output_write_nodes(f, &nd), RO_EINPUT); /* missing depth */
+  nd.depth = h[1];
+  assert_int_equal(output_write_nodes(f, &nd), RO_OK);
+  assert_int_equal(output_write_nodes(NULL, &nd), RO_EINPUT);
+  assert_int_equal(output_close(f), RO_OK);
+
+  assert_int_equal(nc_open(nc, NC_NOWRITE, &ncid), NC_NOERR);
+  assert_int_equal(nc_inq_dimid(ncid, "node", &dim), NC_NOERR);
+  assert_int_equal(nc_inq_dimlen(ncid, dim, &len), NC_NOERR);
+  assert_int_equal(len, NN);
+  check_all_attributes(ncid, 0, 17 + 8); /* the one-phase variables, 7 node fields, node_volume */
+  {
+    const char *names[] = {"node_x", "node_y", "node_velocity_x", "node_velocity_y", "node_depth"};
+    const double *src[5][2] = {{x[0], x[1]}, {y[0], y[1]}, {vx[0], vx[1]}, {vy[0], vy[1]},
+                               {h[0], h[1]}};
+    for (int v = 0; v < 5; v++) {
+      double got[2][NN];
+      int id = var_id(ncid, names[v]), dims[2], nd2;
+      assert_int_equal(nc_inq_var(ncid, id, NULL, NULL, &nd2, dims, NULL), NC_NOERR);
+      assert_int_equal(nd2, 2);
+      assert_int_equal(dims[1], dim);
+      assert_int_equal(nc_get_var_double(ncid, id, &got[0][0]), NC_NOERR);
+      for (int k = 0; k < NN; k++) {
+        assert_true(got[0][k] == src[v][0][k]);
+        assert_true(got[1][k] == (active[k] ? src[v][1][k] : NC_FILL_DOUBLE));
+      }
+    }
+    double got[2][NN], gv[NN];
+    assert_int_equal(nc_get_var_double(ncid, var_id(ncid, "node_pore_pressure"), &got[0][0]), NC_NOERR);
+    for (int k = 0; k < NN; k++) {
+      assert_true(got[0][k] == NC_FILL_DOUBLE); /* not given */
+      assert_true(got[1][k] == (active[k] ? pp[k] : NC_FILL_DOUBLE));
+    }
+    assert_int_equal(nc_get_var_double(ncid, var_id(ncid, "node_set"), &got[0][0]), NC_NOERR);
+    for (int k = 0; k < NN; k++) {
+      assert_true(got[0][k] == 0.0);
+      assert_true(got[1][k] == (active[k] ? set[k] : NC_FILL_DOUBLE));
+    }
+    assert_int_equal(nc_get_var_double(ncid, var_id(ncid, "node_volume"), gv), NC_NOERR);
+    for (int k = 0; k < NN; k++) assert_true(gv[k] == vol[k]);
+    assert_text_att(ncid, var_id(ncid, "node_depth"), "units", "m");
+    assert_text_att(ncid, var_id(ncid, "node_volume"), "units", "m3");
+  }
+  assert_int_equal(nc_close(ncid), NC_NOERR);
+  remove(nc);
+  remove(csv);
+
+  /* a file without nodes has no node dimension and refuses node data */
+  meta.n_nodes = 0;
+  assert_int_equal(output_open(&f, nc, csv, &t, &meta), RO_OK);
+  write_frames(f, 1, 0, 0);
+  assert_int_equal(output_write_nodes(f, &nd), RO_EINPUT);
+  assert_int_equal(output_close(f), RO_OK);
+  assert_int_equal(nc_open(nc, NC_NOWRITE, &ncid), NC_NOERR);
+  assert_int_equal(nc_inq_dimid(ncid, "node", &dim), NC_EBADDIM);
+  assert_false(has_var(ncid, "node_x"));
+  assert_int_equal(nc_close(ncid), NC_NOERR);
+  remove(nc);
+  remove(csv);
+  free_terrain(&t);
+}
+
 int main(void)
 {
   const struct CMUnitTest tests[] = {
@@ -758,6 +866,7 @@ int main(void)
       cmocka_unit_test(t_csv),                  cmocka_unit_test(t_track_maxima),
       cmocka_unit_test(t_consistent_without_close), cmocka_unit_test(t_open_nonexistent_dir),
       cmocka_unit_test(t_csv_failure_removes_nc), cmocka_unit_test(t_bad_input),
+      cmocka_unit_test(t_nodes),
   };
   make_frames();
 #if defined(__GLIBC__) && defined(FE_INVALID)

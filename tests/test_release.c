@@ -355,6 +355,43 @@ static void t_raster_netcdf(void **state)
   remove(path);
 }
 
+/* Boxes: each with its own depth and porosity (a later box wins); level: a lake over the bed. */
+static void t_boxes_level(void **state)
+{
+  (void)state;
+  ro_case *c = case_new(RELEASE_BOXES);
+  terrain t;
+  release r;
+  grid_terrain(&t, 10, 2, 1.0, 0.0, 0.0); /* centres x = 0.5 .. 9.5 */
+  snprintf(c->release.boxes, sizeof c->release.boxes, "0 5 -1 5 2 0.69; 5 10 -1 5 1 0.39 ;");
+  assert_int_equal(release_build(&r, c, &t), RO_OK);
+  assert_non_null(r.porosity_cell);
+  for (ptrdiff_t i = 0; i < 10; i++) {
+    assert_close(dat(&r, &t, i, 1), i < 5 ? 2.0 : 1.0, 0, 0);
+    assert_close(r.porosity_cell[10 + i], i < 5 ? 0.69 : 0.39, 0, 0);
+  }
+  assert_close(r.volume, 2.0 * (5 * 2.0 + 5 * 1.0), 1e-15, 0);
+  release_clean(&r);
+  /* bad boxes: named errors */
+  const char *bad[] = {"0 5 0 5 2", "5 0 0 5 2 0.3", "0 5 0 5 2 1.5", ""};
+  for (size_t q = 0; q < sizeof bad / sizeof bad[0]; q++) {
+    snprintf(c->release.boxes, sizeof c->release.boxes, "%s", bad[q]);
+    assert_int_equal(release_build(&r, c, &t), RO_EINPUT);
+    assert_non_null(strstr(ro_last_error(), "[release]"));
+    assert_non_null(strstr(ro_last_error(), "boxes"));
+  }
+  /* level: depth = level - z where positive, inside the box */
+  for (ptrdiff_t k = 0; k < 20; k++) t.z[k] = 0.1 * (double)(k % 10);
+  c->release.kind = RELEASE_LEVEL;
+  c->release.level = 0.45;
+  c->release.x_min = -1, c->release.x_max = 100, c->release.y_min = -1, c->release.y_max = 100;
+  assert_int_equal(release_build(&r, c, &t), RO_OK);
+  for (ptrdiff_t i = 0; i < 10; i++) assert_close(dat(&r, &t, i, 0), i < 5 ? 0.45 - 0.1 * i : 0.0, 1e-15, 1e-15);
+  release_clean(&r);
+  terrain_clean(&t);
+  case_free(c);
+}
+
 int main(void)
 {
   const struct CMUnitTest tests[] = {
@@ -364,6 +401,7 @@ int main(void)
     cmocka_unit_test(t_cap_profile),
     cmocka_unit_test(t_walls_zero),
     cmocka_unit_test(t_empty),
+    cmocka_unit_test(t_boxes_level),
     cmocka_unit_test(t_raster_esri),
     cmocka_unit_test(t_raster_mismatch),
     cmocka_unit_test(t_raster_errors),

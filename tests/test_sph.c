@@ -1,8 +1,820 @@
-/* placeholder until the module lands */
+/* test_sph.c -- verification of the SPH node-set solver: kernels (normalisation, support,
+ * gradient), the cell-linked list against brute force, the kernel-sum depth against brute force,
+ * volume conservation and exact gridding, momentum conservation, the Ritter dam break (L1 error over
+ * three node spacings, observed order; REFERENCES.md 1), the Voellmy slab (REFERENCES.md 2), a
+ * static mass below its friction angle, agreement with the finite-volume solver on one dam break,
+ * independence of the thread count, set-up errors and a whole run through run_case. */
+#define _GNU_SOURCE /* feenableexcept, mkstemp */
 #include "testutil.h"
-static void t_placeholder(void **state) { (void)state; assert_true(1); }
+
+#include <fenv.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include <gsl/gsl_fit.h>
+#include <gsl/gsl_integration.h>
+#include <gsl/gsl_rng.h>
+#include <netcdf.h>
+
+#include "caseio.h"
+#include "exact.h"
+#include "fv/fv.h"
+#include "release.h"
+#include "run.h"
+#include "sph/kernel.h"
+#include "sph/neighbours.h"
+#include "sph/sph.h"
+#include "terrain.h"
+
+#define G 9.81
+
+typedef struct {
+  ro_case c;
+  terrain t;
+  release r;
+  sph_solver *sph;
+} sim;
+
+static void sim_open(sim *s, const char *text)
+{
+  memset(s, 0, sizeof *s);
+  ro_status st = caseio_load_string(&s->c, text, "<test>");
+  if (st != RO_OK) print_error("case: %s\n", ro_last_error());
+  assert_int_equal(st, RO_OK);
+  st = terrain_build(&s->t, &s->c);
+  if (st != RO_OK) print_error("terrain: %s\n", ro_last_error());
+  assert_int_equal(st, RO_OK);
+  st = release_build(&s->r, &s->c, &s->t);
+  if (st != RO_OK) print_error("release: %s\n", ro_last_error());
+  assert_int_equal(st, RO_OK);
+}
+
+static void sim_start(sim *s)
+{
+  ro_status st = sph_create(&s->sph, &s->c, &s->t, &s->r);
+  if (st != RO_OK) print_error("sph_create: %s\n", ro_last_error());
+  assert_int_equal(st, RO_OK);
+}
+
+static void sim_run(sim *s, double t_end)
+{
+  while (sph_time(s->sph) < t_end * (1 - 1e-14)) {
+    double dt;
+    ro_status st = sph_step(s->sph, t_end - sph_time(s->sph), &dt);
+    if (st != RO_OK) print_error("sph_step: %s\n", ro_last_error());
+    assert_int_equal(st, RO_OK);
+  }
+}
+
+static void sim_close(sim *s)
+{
+  sph_free(s->sph);
+  release_clean(&s->r);
+  terrain_clean(&s->t);
+  caseio_clean(&s->c);
+}
+
+/* Sum of depth * cell area of a frame. */
+static double grid_volume(const sim *s, const output_frame *fr)
+{
+  double v = 0.0;
+  for (ptrdiff_t k = 0; k < ro_grid_size(&s->t.grid); ++k) v += fr->depth[k];
+  return v * s->t.grid.dx * s->t.grid.dy;
+}
+
+/* ------------------------------------------------------------------ kernels */
+
+typedef struct {
+  const sph_kernel *k;
+  double l;
+} kpar;
+
+static double radial_integrand(double r, void *vp)
+{
+  const kpar *p = vp;
+  double W, Gr;
+  sph_kernel_wg(p->k, r, p->l, &W, &Gr);
+  return 2.0 * M_PI * r * W;
+}
+
+/* The integral of W over the plane is 1: by GSL quadrature over the radius (each polynomial piece
+ * separately) and by a fine 2-D midpoint sum. */
+static void t_kernel_normalisation(void **state)
+{
+  (void)state;
+  gsl_integration_workspace *ws = gsl_integration_workspace_alloc(200);
+  for (int q = 0; q < SPH_KERNEL_COUNT; ++q) {
+    const sph_kernel *k = &sph_kernel_table[q];
+    kpar par = {k, 0.37};
+    gsl_function F = {radial_integrand, &par};
+    double total = 0.0, width = k->support / k->pieces * par.l;
+    for (int p = 0; p < k->pieces; ++p) {
+      double v, err;
+      assert_int_equal(gsl_integration_qag(&F, p * width, (p + 1) * width, 0.0, 1e-13, 200,
+                                           GSL_INTEG_GAUSS61, ws, &v, &err),
+                       GSL_SUCCESS);
+      total += v;
+    }
+    double h = par.l / 100.0, sum = 0.0;
+    for (int i = -250; i < 250; ++i)
+      for (int j = -250; j < 250; ++j) {
+        double W, Gr;
+        sph_kernel_wg(k, hypot((i + 0.5) * h, (j + 0.5) * h), par.l, &W, &Gr);
+        sum += W * h * h;
+      }
+    print_message("kernel %-8s: integral %.15f (quadrature), %.12f (2-D sum)\n", k->name, total, sum);
+    assert_close(total, 1.0, 0.0, 1e-6);
+    assert_close(sum, 1.0, 0.0, 1e-6);
+    assert_string_equal(sph_kernel_get((sph_kernel_kind)q)->name, k->name);
+  }
+  assert_null(sph_kernel_get((sph_kernel_kind)99));
+  gsl_integration_workspace_free(ws);
+}
+
+/* Compact support (zero from q = 2 on, positive inside), continuity of w and w' between the pieces,
+ * w'(0) = 0 (no linear term), positive and decreasing. */
+static void t_kernel_support(void **state)
+{
+  (void)state;
+  for (int q = 0; q < SPH_KERNEL_COUNT; ++q) {
+    const sph_kernel *k = &sph_kernel_table[q];
+    double w, dw, wa, dwa, wb, dwb;
+    assert_close(k->support, 2.0, 0.0, 0.0);
+    const double outside[] = {2.0, 2.0 + 1e-12, 2.5, 1e300, INFINITY};
+    for (size_t i = 0; i < sizeof outside / sizeof outside[0]; ++i) {
+      sph_kernel_eval(k, outside[i], &w, &dw);
+      assert_true(w == 0.0 && dw == 0.0);
+    }
+    sph_kernel_eval(k, 2.0 - 1e-9, &w, &dw);
+    assert_true(w > 0.0 && w < 1e-20);
+    assert_close(dw, 0.0, 0.0, 1e-12); /* w' -> 0 at the edge of the support */
+    for (int p = 1; p < k->pieces; ++p) {
+      double qb = p * k->support / k->pieces;
+      sph_kernel_eval(k, qb - 1e-12, &wa, &dwa);
+      sph_kernel_eval(k, qb, &wb, &dwb);
+      assert_close(wa, wb, 0.0, 1e-11);
+      assert_close(dwa, dwb, 0.0, 1e-11);
+    }
+    sph_kernel_eval(k, 0.0, &w, &dw);
+    assert_close(w, 1.0, 0.0, 1e-15);
+    assert_close(dw, 0.0, 0.0, 1e-15); /* smooth at the origin */
+    double e = 1e-5, wp, wm;           /* w''(0) of the table by differences */
+    sph_kernel_eval(k, e, &wp, &dw);
+    sph_kernel_eval(k, 2 * e, &wm, &dw);
+    assert_close((wm - 2 * wp + w) / (e * e), k->d2w0, 1e-4, 0.0);
+    double prev = 2.0;
+    for (int i = 0; i < 2000; ++i) {
+      sph_kernel_eval(k, i * 0.001, &w, &dw);
+      assert_true(w > 0.0 && w <= prev && dw <= 0.0);
+      prev = w;
+    }
+  }
+  double W, Gr;
+  sph_kernel_wg(&sph_kernel_table[0], 0.0, 1.0, &W, &Gr);
+  assert_close(W, 10.0 / (7.0 * M_PI), 1e-15, 0.0);
+  sph_kernel_wg(&sph_kernel_table[1], 0.0, 1.0, &W, &Gr);
+  assert_close(W, 7.0 / (4.0 * M_PI), 1e-15, 0.0);
+}
+
+/* grad W = G (x, y) against central differences at random points (gsl_rng mt19937, fixed seed). */
+static void t_kernel_gradient(void **state)
+{
+  (void)state;
+  gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+  gsl_rng_set(rng, 12345);
+  for (int q = 0; q < SPH_KERNEL_COUNT; ++q) {
+    const sph_kernel *k = &sph_kernel_table[q];
+    double worst = 0.0;
+    for (int n = 0; n < 2000; ++n) {
+      double l = 0.1 + gsl_rng_uniform(rng), r = 2.1 * l * gsl_rng_uniform(rng);
+      double a = 2.0 * M_PI * gsl_rng_uniform(rng), x = r * cos(a), y = r * sin(a);
+      double W, Gr, Wp, Wm, Gd, e = 1e-6 * l;
+      sph_kernel_wg(k, r, l, &W, &Gr);
+      sph_kernel_wg(k, hypot(x + e, y), l, &Wp, &Gd);
+      sph_kernel_wg(k, hypot(x - e, y), l, &Wm, &Gd);
+      double fx = (Wp - Wm) / (2.0 * e);
+      sph_kernel_wg(k, hypot(x, y + e), l, &Wp, &Gd);
+      sph_kernel_wg(k, hypot(x, y - e), l, &Wm, &Gd);
+      double fy = (Wp - Wm) / (2.0 * e);
+      double scale = k->norm / (l * l * l); /* typical gradient magnitude */
+      double err = fmax(fabs(Gr * x - fx), fabs(Gr * y - fy)) / scale;
+      if (err > worst) worst = err;
+    }
+    print_message("kernel %-8s: gradient vs central differences, worst error %.2e (of norm / l^3)\n",
+                  k->name, worst);
+    assert_true(worst < 1e-6);
+  }
+  /* the limit at r = 0: G = norm w''(0) / l^4 */
+  double W, Gr;
+  sph_kernel_wg(&sph_kernel_table[0], 0.0, 2.0, &W, &Gr);
+  assert_close(Gr, 10.0 / (7.0 * M_PI) * (-3.0) / 16.0, 1e-14, 0.0);
+  gsl_rng_free(rng);
+}
+
+/* ------------------------------------------------------------------ neighbours */
+
+/* Random points (some outside the bin box, so the clamped edge bins are exercised), random queries
+ * and radii below and above the bin size: the bins give exactly the brute-force set, every node is
+ * binned once, each bin holds its own points in input order. */
+static void t_neighbours_bruteforce(void **state)
+{
+  (void)state;
+  enum { N = 3000, NQ = 400 };
+  gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+  gsl_rng_set(rng, 2024);
+  double *x = malloc(N * sizeof *x), *y = malloc(N * sizeof *y);
+  ptrdiff_t *ids = malloc(N * sizeof *ids), *got = malloc(N * sizeof *got);
+  unsigned char *seen = calloc(N, 1), *inset = calloc(N, 1);
+  assert_non_null(x);
+  assert_non_null(got);
+  ptrdiff_t n = 0;
+  for (ptrdiff_t i = 0; i < N; ++i) {
+    x[i] = -5.0 + 60.0 * gsl_rng_uniform(rng);
+    y[i] = -3.0 + 36.0 * gsl_rng_uniform(rng);
+    if (i % 7 != 3) ids[n++] = i; /* a subset: inactive nodes are not binned */
+  }
+  sph_neigh nb;
+  assert_int_equal(sph_neigh_init(&nb, N, 5000), RO_OK);
+  const double sizes[] = {0.7, 2.3, 0.01}; /* the last one needs more bins than the capacity */
+  for (int si = 0; si < 3; ++si) {
+    double size = sph_neigh_build(&nb, n, ids, x, y, sizes[si], 0.0, 0.0, 50.0, 30.0);
+    assert_true(size >= sizes[si]);
+    assert_true(nb.nbx * nb.nby <= nb.cap_bins);
+    assert_int_equal(nb.n, n);
+    memset(seen, 0, N);
+    for (ptrdiff_t b = 0; b < nb.nbx * nb.nby; ++b)
+      for (ptrdiff_t p = nb.start[b]; p < nb.start[b + 1]; ++p) {
+        ptrdiff_t i = nb.id[p];
+        assert_false(seen[i]);
+        seen[i] = 1;
+        assert_true(nb.x[p] == x[i] && nb.y[p] == y[i]);
+        assert_int_equal(sph_neigh_by(&nb, y[i]) * nb.nbx + sph_neigh_bx(&nb, x[i]), b);
+        if (p > nb.start[b]) assert_true(nb.id[p - 1] < i); /* stable */
+      }
+    assert_int_equal(nb.start[nb.nbx * nb.nby], n);
+    long total = 0;
+    for (int qi = 0; qi < NQ; ++qi) {
+      double px = -8.0 + 66.0 * gsl_rng_uniform(rng), py = -6.0 + 42.0 * gsl_rng_uniform(rng);
+      double r = 3.0 * size * gsl_rng_uniform(rng);
+      ptrdiff_t m = sph_neigh_query(&nb, px, py, r, got, N);
+      memset(inset, 0, N);
+      for (ptrdiff_t k = 0; k < m; ++k) inset[nb.id[got[k]]] = 1;
+      ptrdiff_t brute = 0;
+      for (ptrdiff_t k = 0; k < n; ++k) {
+        ptrdiff_t i = ids[k];
+        int in = hypot(x[i] - px, y[i] - py) < r;
+        in = (x[i] - px) * (x[i] - px) + (y[i] - py) * (y[i] - py) < r * r;
+        brute += in;
+        if (in != inset[i]) print_error("query %d node %td: bins %d, brute force %d\n", qi, i, inset[i], in);
+        assert_int_equal(in, inset[i]);
+      }
+      assert_int_equal(m, brute);
+      total += m;
+    }
+    print_message("bins of %.3g (%td x %td): %d queries, %ld neighbours, all equal to brute force\n",
+                  size, nb.nbx, nb.nby, NQ, total);
+    assert_true(total > 0);
+  }
+  sph_neigh_clean(&nb);
+  free(x);
+  free(y);
+  free(ids);
+  free(got);
+  free(seen);
+  free(inset);
+  gsl_rng_free(rng);
+}
+
+/* The solver's kernel sums (the depth of every node, bins with the large-node list, several kernel
+ * rings) against the brute-force double sum over all node pairs, after the nodes have moved off the
+ * lattice; open edges, so that no mirror image enters. */
+static void t_depth_bruteforce(void **state)
+{
+  (void)state;
+  for (int kk = 0; kk < 3; ++kk) {
+    char text[1024];
+    if (kk < 2)
+      snprintf(text, sizeof text,
+               "[terrain]\ntype = plane\nslope_deg = 0\nnx = 60\nny = 40\ndx = 1\nboundary = open\n"
+               "[release]\ntype = cap\nxc = 30\nyc = 20\nrx = 10\nry = 7\ndepth = 2\n"
+               "[rheology]\nlaw = none\n[sph]\nkernel = %s\nspacing = 0.8\n",
+               kk ? "wendland" : "cubic");
+    else /* a strip whose front nodes outgrow the bins: the large-node list */
+      snprintf(text, sizeof text,
+               "[terrain]\ntype = plane\nslope_deg = 0\nnx = 100\nny = 6\ndx = 0.1\nboundary = open\n"
+               "[release]\ntype = box\nx_min = -1\nx_max = 5\ny_min = -1\ny_max = 1e6\n"
+               "depth = 0.005\n[rheology]\nlaw = none\n[solver]\nslope_correction = false\n");
+    sim s;
+    sim_open(&s, text);
+    sim_start(&s);
+    sim_run(&s, kk < 2 ? 1.5 : 4.0);
+    output_nodes nd;
+    sph_nodes(s.sph, &nd);
+    const double *l = sph_smoothing_lengths(s.sph);
+    const sph_kernel *K = &sph_kernel_table[kk % 2];
+    double worst = 0.0, lmin = INFINITY, lmax = 0.0;
+    for (ptrdiff_t i = 0; i < nd.n; ++i) {
+      if (!nd.active[i]) continue;
+      double h = 0.0;
+      for (ptrdiff_t j = 0; j < nd.n; ++j) {
+        if (!nd.active[j]) continue;
+        double W, Gr;
+        sph_kernel_wg(K, hypot(nd.x[i] - nd.x[j], nd.y[i] - nd.y[j]), l[i], &W, &Gr);
+        h += nd.volume[j] * W;
+      }
+      worst = fmax(worst, fabs(nd.depth[i] - h) / h);
+      lmin = fmin(lmin, l[i]);
+      lmax = fmax(lmax, l[i]);
+    }
+    print_message("%s: %td nodes, l from %.3f to %.3f m: kernel-sum depth vs brute force, worst "
+                  "relative difference %.2e\n", K->name, sph_node_count(s.sph), lmin, lmax, worst);
+    assert_true(worst < 1e-13);
+    assert_true(lmax > 1.5 * lmin); /* the lengths did follow the depth */
+    sim_close(&s);
+  }
+}
+
+/* ------------------------------------------------------------------ dam break */
+
+static const char *dambreak_case =
+    "[terrain]\ntype = plane\nslope_deg = 0\nnx = %d\nny = 16\ndx = %.17g\nboundary = wall\n"
+    "[release]\ntype = box\nx_min = -1\nx_max = 5\ny_min = -1\ny_max = 1e6\ndepth = 0.005\n"
+    "[rheology]\nlaw = none\n"
+    "[solver]\nmethod = sph\nt_end = 6\ncfl = 0.45\nh_dry = 1e-10\nslope_correction = false\n"
+    "[sph]\nkappa = %g\n";
+
+/* L1 depth error (m) at T = 6 s of the gridded depth against Ritter's solution, mean over the rows
+ * of the strip; *fan: the same over the part of the fan where the exact depth is at least h_l / 4
+ * (x < x0 + c_l T / 2). */
+static double ritter_l1(int nx, double kappa, double *fan)
+{
+  char text[1024];
+  snprintf(text, sizeof text, dambreak_case, nx, 10.0 / nx, kappa);
+  sim s;
+  sim_open(&s, text);
+  sim_start(&s);
+  sim_run(&s, 6.0);
+  output_frame fr;
+  sph_frame(s.sph, &fr);
+  const ptrdiff_t ny = s.t.grid.ny;
+  const double dx = 10.0 / nx, xf = 5.0 + 0.5 * sqrt(G * 0.005) * 6.0;
+  double err = 0.0, efan = 0.0;
+  for (ptrdiff_t j = 0; j < ny; ++j)
+    for (ptrdiff_t i = 0; i < nx; ++i) {
+      double x = (i + 0.5) * dx, h, u;
+      exact_ritter(x, 6.0, 5.0, 0.005, G, &h, &u);
+      double e = fabs(fr.depth[j * nx + i] - h) * dx;
+      err += e;
+      if (x < xf) efan += e;
+    }
+  err /= 10.0 * ny;
+  *fan = efan / (10.0 * ny);
+  print_message("Ritter kappa %.1f nx = %4d: %5td nodes, %3ld steps, L1 depth error %.3e m (%.2f %% of "
+                "h_l); fan where h > h_l/4: %.3e m\n", kappa, nx, sph_node_capacity(s.sph),
+                sph_steps(s.sph), err, 100 * err / 0.005, *fan);
+  sim_close(&s);
+  return err;
+}
+
+static double fit_order(const double *n, const double *e, int m)
+{
+  double lx[8], ly[8], c0, c1, c00, c01, c11, sumsq;
+  for (int k = 0; k < m; ++k) {
+    lx[k] = log(10.0 / n[k]);
+    ly[k] = log(e[k]);
+  }
+  gsl_fit_linear(lx, 1, ly, 1, (size_t)m, &c0, &c1, &c00, &c01, &c11, &sumsq);
+  return c1;
+}
+
+/* Ritter's dry-bed dam break in a walled strip (REFERENCES.md 1) for three node spacings. With
+ * kappa = 2.6 the error converges; with the default kappa = 1.3 it stays near 1 % of h_l: in a 1-D
+ * expansion the nodes stretch along x only, and an isotropic smoothing length l = kappa sqrt(m / H)
+ * loses its neighbours along x once the stretch exceeds about 4 kappa^2 (docs/sph.md). */
+static void t_ritter(void **state)
+{
+  (void)state;
+  const double n[3] = {100, 200, 400};
+  double e[3], f[3], d[3], df[3];
+  for (int k = 0; k < 3; ++k) e[k] = ritter_l1((int)n[k], 2.6, &f[k]);
+  for (int k = 0; k < 3; ++k) d[k] = ritter_l1((int)n[k], 1.3, &df[k]);
+  double p = fit_order(n, e, 3), pf = fit_order(n, f, 3), pd = fit_order(n, d, 3);
+  print_message("Ritter observed order, kappa 2.6: %.2f (whole strip), %.2f (fan); kappa 1.3: %.2f\n",
+                p, pf, pd);
+  assert_true(e[2] < 2.0e-5); /* 0.4 % of h_l */
+  assert_true(e[0] > e[1] && e[1] > e[2]);
+  assert_true(p > 0.4);
+  assert_true(pf > 0.7);
+  assert_true(d[2] < 0.012 * 0.005); /* the floor of the default smoothing length: about 1 % */
+}
+
+/* ------------------------------------------------------------------ friction */
+
+/* Voellmy slab of slope-normal thickness 2 m on a 30 degree plane (REFERENCES.md 2): the bed-tangent
+ * speed of the nodes in the uniform middle of a long slab follows u_inf tanh(t / tau). The strip has
+ * walls (mirror images keep the slab uniform across it); the slab's ends stay far from the middle. */
+static void t_voellmy_slab(void **state)
+{
+  (void)state;
+  const double th = 30.0 * M_PI / 180.0, hn = 2.0;
+  char text[1024];
+  snprintf(text, sizeof text,
+           "[terrain]\ntype = plane\nslope_deg = 30\nnx = 1400\nny = 6\ndx = 1\nz0 = 1000\n"
+           "boundary = wall\n"
+           "[release]\ntype = box\nx_min = 0\nx_max = 1000\ny_min = -1\ny_max = 10\ndepth = %.17g\n"
+           "porosity = 0\n[material]\nrho_s = 2000\nrho_w = 0\n"
+           "[rheology]\nlaw = voellmy\ntan_phi = 0.2\nxi = 500\n[solver]\nmethod = sph\n"
+           "slope_correction = true\n",
+           hn / cos(th));
+  sim s;
+  sim_open(&s, text);
+  sim_start(&s);
+  const double times[2] = {5.0, 10.0};
+  for (int q = 0; q < 2; ++q) {
+    sim_run(&s, times[q]);
+    output_nodes nd;
+    sph_nodes(s.sph, &nd);
+    double ue, se, vmin = INFINITY, vmax = -INFINITY;
+    exact_voellmy_slab(times[q], th, 0.2, 500.0, hn, G, &ue, &se);
+    int count = 0;
+    for (ptrdiff_t k = 0; k < nd.n; ++k) {
+      double x0 = nd.x[k] - se * cos(th); /* where the node started */
+      if (!nd.active[k] || fabs(x0 - 500.0) > 100.0) continue;
+      double v = hypot(nd.velocity_x[k], nd.velocity_y[k]) / cos(th); /* along the fall line */
+      vmin = fmin(vmin, v);
+      vmax = fmax(vmax, v);
+      ++count;
+    }
+    print_message("Voellmy slab t = %4.1f s: %d middle nodes, speed %.6f .. %.6f m/s, exact %.6f m/s "
+                  "(%.2e rel.)\n", times[q], count, vmin, vmax, ue, (vmax - ue) / ue);
+    assert_true(count > 600);
+    assert_close(vmin, ue, 1e-4, 0.0);
+    assert_close(vmax, ue, 1e-4, 0.0);
+  }
+  sim_close(&s);
+}
+
+static const char *pile_case =
+    "[terrain]\ntype = plane\nslope_deg = %g\nnx = 80\nny = 60\ndx = 1\nz0 = 100\n"
+    "[release]\ntype = cap\nxc = 40\nyc = 30\nrx = 15\nry = 12\ndepth = 1.5\nporosity = 0.4\n"
+    "pore_pressure = 0\n"
+    "[material]\nrho_s = 2000\nrho_w = 0\n"
+    "[rheology]\nlaw = coulomb\ntan_phi = %.17g\n[solver]\nmethod = sph\n";
+
+/* A mass below its friction angle stays exactly at rest: node positions and velocities do not
+ * change by a bit. The same mass on a steeper slope moves (the test can fail). */
+static void t_static_mass(void **state)
+{
+  (void)state;
+  char text[1024];
+  snprintf(text, sizeof text, pile_case, 20.0, tan(30.0 * M_PI / 180.0));
+  sim s;
+  sim_open(&s, text);
+  sim_start(&s);
+  output_nodes nd;
+  sph_nodes(s.sph, &nd);
+  const ptrdiff_t n = nd.n;
+  double *x0 = malloc(2 * (size_t)n * sizeof *x0);
+  memcpy(x0, nd.x, (size_t)n * sizeof *x0);
+  memcpy(x0 + n, nd.y, (size_t)n * sizeof *x0);
+  output_frame fr;
+  sph_frame(s.sph, &fr);
+  ptrdiff_t nc = ro_grid_size(&s.t.grid);
+  double *h0 = malloc((size_t)nc * sizeof *h0);
+  memcpy(h0, fr.depth, (size_t)nc * sizeof *h0);
+  sim_run(&s, 20.0);
+  sph_nodes(s.sph, &nd);
+  double dx = 0.0, umax = 0.0, dh = 0.0;
+  for (ptrdiff_t k = 0; k < n; ++k) {
+    dx = fmax(dx, fmax(fabs(nd.x[k] - x0[k]), fabs(nd.y[k] - x0[n + k])));
+    umax = fmax(umax, hypot(nd.velocity_x[k], nd.velocity_y[k]));
+  }
+  sph_frame(s.sph, &fr);
+  for (ptrdiff_t k = 0; k < nc; ++k) dh = fmax(dh, fabs(fr.depth[k] - h0[k]));
+  print_message("static mass on 20 deg, phi = 30 deg: %td nodes, max |x - x0| = %.3e m, max |u| = "
+                "%.3e m/s, max |gridded h - h0| = %.3e m after %ld steps\n", n, dx, umax, dh,
+                sph_steps(s.sph));
+  assert_true(dx == 0.0);
+  assert_true(umax == 0.0);
+  assert_true(dh == 0.0);
+  free(x0);
+  free(h0);
+  sim_close(&s);
+
+  snprintf(text, sizeof text, pile_case, 35.0, tan(30.0 * M_PI / 180.0));
+  sim_open(&s, text);
+  sim_start(&s);
+  sim_run(&s, 2.0);
+  output_diag d;
+  sph_diag(s.sph, &d);
+  print_message("same mass on 35 deg: max speed %.3f m/s at 2 s\n", d.max_speed);
+  assert_true(d.max_speed > 1.0);
+  sim_close(&s);
+}
+
+/* ------------------------------------------------------------------ conservation, threads */
+
+static const char *spread_case =
+    "[terrain]\ntype = plane_flat\nslope_deg = 25\nslope_length = 60\nnx = 150\nny = 60\ndx = 1\n"
+    "z0 = 50\nboundary = %s\n"
+    "[release]\ntype = ellipse\nxc = 15\nyc = 30\nrx = 10\nry = 8\ndepth = 3\npore_pressure = 0.5\n"
+    "[rheology]\nlaw = voellmy\ntan_phi = %g\nxi = 400\n[solver]\nmethod = sph\n[sph]\nspacing = %g\n";
+
+/* The node volumes never change: their sum is the release volume (after the set-up scaling) and
+ * stays the same to the last bit; the gridding puts exactly that volume on the grid (round-off);
+ * with open edges what leaves is booked as outflow. */
+static void t_volume_conservation(void **state)
+{
+  (void)state;
+  char text[1024];
+  const double spacings[2] = {0.0, 0.7};
+  for (int q = 0; q < 2; ++q) {
+    snprintf(text, sizeof text, spread_case, "wall", 0.2, spacings[q]);
+    sim s;
+    sim_open(&s, text);
+    sim_start(&s);
+    output_diag d0, d;
+    sph_diag(s.sph, &d0);
+    print_message("spacing %.2f m: %td nodes, lattice volume scaled by %.12f to the release volume "
+                  "%.6f m^3 (node sum %.6f)\n", sph_spacing(s.sph), sph_node_count(s.sph),
+                  sph_volume_scale(s.sph), s.r.volume, d0.volume);
+    assert_close(d0.volume, s.r.volume, 1e-15, 0.0);
+    if (q == 0) assert_close(sph_volume_scale(s.sph), 1.0, 1e-14, 0.0);
+    double worst = 0.0;
+    for (int k = 0; k <= 4; ++k) {
+      if (k) sim_run(&s, 5.0 * k);
+      sph_diag(s.sph, &d);
+      output_frame fr;
+      sph_frame(s.sph, &fr);
+      double vg = grid_volume(&s, &fr);
+      worst = fmax(worst, fabs(vg - d.volume) / d.volume);
+      assert_true(d.volume == d0.volume);
+      assert_true(d.mass_error == 0.0);
+      assert_int_equal(sph_node_count(s.sph), sph_node_capacity(s.sph));
+    }
+    print_message("walls, 20 s (%ld steps, max speed %.2f m/s): node volume unchanged to the bit, "
+                  "gridded volume within %.2e (relative), front at %.1f m\n", sph_steps(s.sph),
+                  d.max_speed, worst, d.front_position);
+    assert_true(worst < 1e-13);
+    assert_true(d.front_position > 40.0); /* the mass did move */
+    sim_close(&s);
+  }
+
+  /* open boundaries: nodes leave, their volume is outflow */
+  snprintf(text, sizeof text, spread_case, "open", 0.05, 0.0);
+  sim s;
+  sim_open(&s, text);
+  sim_start(&s);
+  sim_run(&s, 40.0);
+  output_diag d;
+  sph_diag(s.sph, &d);
+  output_frame fr;
+  sph_frame(s.sph, &fr);
+  double vg = grid_volume(&s, &fr);
+  print_message("open: %td of %td nodes left, volume %.6f of %.6f m^3, outflow %.6f m^3, mass error "
+                "%.2e, gridded volume within %.2e\n", sph_node_count(s.sph), sph_node_capacity(s.sph),
+                d.volume, s.r.volume, sph_outflow(s.sph), d.mass_error,
+                fabs(vg - d.volume) / d.volume);
+  assert_true(d.volume < 0.9 * s.r.volume);
+  assert_true(fabs(d.mass_error) < 1e-14);
+  assert_true(fabs(vg - d.volume) < 1e-13 * d.volume);
+  sim_close(&s);
+}
+
+/* On a flat frictionless bed without walls the pressure forces are antisymmetric pair by pair:
+ * the total momentum of a spreading cap stays zero to round-off. */
+static void t_momentum(void **state)
+{
+  (void)state;
+  sim s;
+  sim_open(&s, "[terrain]\ntype = plane\nslope_deg = 0\nnx = 80\nny = 80\ndx = 1\nboundary = open\n"
+               "[release]\ntype = cap\nxc = 37.3\nyc = 41.1\nrx = 12\nry = 9\ndepth = 2\n"
+               "[rheology]\nlaw = none\n[solver]\nmethod = sph\n[sph]\nkernel = wendland\n");
+  sim_start(&s);
+  sim_run(&s, 3.0);
+  output_nodes nd;
+  sph_nodes(s.sph, &nd);
+  double px = 0.0, py = 0.0, pa = 0.0;
+  for (ptrdiff_t k = 0; k < nd.n; ++k) {
+    if (!nd.active[k]) continue;
+    px += nd.volume[k] * nd.velocity_x[k];
+    py += nd.volume[k] * nd.velocity_y[k];
+    pa += nd.volume[k] * hypot(nd.velocity_x[k], nd.velocity_y[k]);
+  }
+  print_message("spreading cap, 3 s: |total momentum| / sum m |v| = %.2e (%td nodes, all in)\n",
+                hypot(px, py) / pa, sph_node_count(s.sph));
+  assert_int_equal(sph_node_count(s.sph), sph_node_capacity(s.sph));
+  assert_true(pa > 0.0);
+  assert_true(hypot(px, py) < 1e-13 * pa);
+  sim_close(&s);
+}
+
+/* FV and SPH on the same case file (a dam break in a walled strip, nx = 200): the gridded depths at
+ * the end differ by a fraction of the FV solution's L1 norm. */
+static void t_fv_agreement(void **state)
+{
+  (void)state;
+  char text[1024];
+  snprintf(text, sizeof text, dambreak_case, 200, 10.0 / 200, 2.6);
+  sim s;
+  sim_open(&s, text);
+  sim_start(&s);
+  sim_run(&s, 6.0);
+  fv_solver *fv = NULL;
+  assert_int_equal(fv_create(&fv, &s.c, &s.t, &s.r), RO_OK);
+  while (fv_time(fv) < 6.0 * (1 - 1e-14)) {
+    double dt;
+    assert_int_equal(fv_step(fv, 6.0 - fv_time(fv), &dt), RO_OK);
+  }
+  output_frame fs, ff;
+  sph_frame(s.sph, &fs);
+  fv_frame(fv, &ff);
+  double diff = 0.0, norm = 0.0, ds = 0.0, df = 0.0;
+  for (ptrdiff_t k = 0; k < ro_grid_size(&s.t.grid); ++k) {
+    diff += fabs(fs.depth[k] - ff.depth[k]);
+    norm += fabs(ff.depth[k]);
+    double x = (k % 200 + 0.5) * 0.05, h, u;
+    exact_ritter(x, 6.0, 5.0, 0.005, G, &h, &u);
+    ds += fabs(fs.depth[k] - h);
+    df += fabs(ff.depth[k] - h);
+  }
+  output_diag dsph, dfv;
+  sph_diag(s.sph, &dsph);
+  fv_diag(fv, &dfv);
+  print_message("FV vs SPH dam break (nx 200, T = 6 s): L1(SPH - FV) / L1(FV) = %.3e; against Ritter "
+                "SPH %.3e, FV %.3e (relative); fronts %.3f / %.3f m\n", diff / norm, ds / norm,
+                df / norm, dsph.front_position, dfv.front_position);
+  assert_true(diff / norm < 0.012);
+  fv_free(fv);
+  sim_close(&s);
+}
+
+static void t_thread_independence(void **state)
+{
+  (void)state;
+#ifdef _OPENMP
+  char text[1024];
+  snprintf(text, sizeof text, spread_case, "wall", 0.2, 0.35); /* 2000 nodes: the loops run threaded */
+  double *res[2] = {NULL, NULL};
+  size_t nbytes = 0;
+  for (int q = 0; q < 2; ++q) {
+    omp_set_num_threads(q + 1);
+    sim s;
+    sim_open(&s, text);
+    sim_start(&s);
+    sim_run(&s, 8.0);
+    output_frame fr;
+    sph_frame(s.sph, &fr);
+    output_nodes nd;
+    sph_nodes(s.sph, &nd);
+    ptrdiff_t n = ro_grid_size(&s.t.grid), m = nd.n;
+    nbytes = (3 * (size_t)n + 5 * (size_t)m) * sizeof(double);
+    res[q] = malloc(nbytes);
+    double *r = res[q];
+    memcpy(r, fr.depth, (size_t)n * sizeof(double));
+    memcpy(r + n, fr.velocity_x, (size_t)n * sizeof(double));
+    memcpy(r + 2 * n, fr.velocity_y, (size_t)n * sizeof(double));
+    memcpy(r + 3 * n, nd.x, (size_t)m * sizeof(double));
+    memcpy(r + 3 * n + m, nd.y, (size_t)m * sizeof(double));
+    memcpy(r + 3 * n + 2 * m, nd.velocity_x, (size_t)m * sizeof(double));
+    memcpy(r + 3 * n + 3 * m, nd.velocity_y, (size_t)m * sizeof(double));
+    memcpy(r + 3 * n + 4 * m, nd.depth, (size_t)m * sizeof(double));
+    print_message("%d thread(s): %td nodes, %ld steps\n", q + 1, sph_node_count(s.sph),
+                  sph_steps(s.sph));
+    sim_close(&s);
+  }
+  assert_int_equal(memcmp(res[0], res[1], nbytes), 0);
+  free(res[0]);
+  free(res[1]);
+  omp_set_num_threads(2);
+#else
+  skip();
+#endif
+}
+
+/* ------------------------------------------------------------------ errors, whole runs */
+
+static int n_errors;
+static void count_errors(ro_status st, const char *message)
+{
+  (void)st;
+  (void)message;
+  n_errors++;
+}
+
+static void t_create_errors(void **state)
+{
+  (void)state;
+  sim s;
+  sph_solver *p = NULL;
+  ro_error_handler old = ro_set_error_handler(count_errors);
+  n_errors = 0;
+  sim_open(&s, "[terrain]\ntype = plane\nnx = 20\nny = 10\n[release]\ntype = box\nx_min = 2\n"
+               "x_max = 8\ny_min = 2\ny_max = 8\n[solver]\nmethod = sph\nphases = 2\n");
+  assert_int_equal(sph_create(&p, &s.c, &s.t, &s.r), RO_EUNSUPPORTED);
+  assert_null(p);
+  s.c.solver.phases = 1;
+  s.c.sph.spacing = 50.0; /* one lattice point, on no released cell */
+  assert_int_equal(sph_create(&p, &s.c, &s.t, &s.r), RO_EINPUT);
+  assert_null(p);
+  s.c.sph.spacing = 0.0;
+  s.c.rheology.law = RHEO_VOELLMY;
+  s.c.rheology.xi = 0.0;
+  assert_int_equal(sph_create(&p, &s.c, &s.t, &s.r), RO_EINPUT);
+  ro_set_error_handler(old);
+  assert_int_equal(n_errors, 3);
+  /* what run_case refuses for SPH */
+  s.c.rheology.xi = 500.0;
+  assert_int_equal(run_check_supported(&s.c), RO_OK);
+  s.c.erosion.law = EROSION_HUNGR;
+  s.c.erosion.max_depth = 1.0;
+  old = ro_set_error_handler(count_errors);
+  assert_int_equal(run_check_supported(&s.c), RO_EUNSUPPORTED);
+  ro_set_error_handler(old);
+  sim_close(&s);
+}
+
+/* A whole run through run_case: the netCDF file has the gridded fields and the node variables. */
+static void t_run_case(void **state)
+{
+  (void)state;
+  char nc[64] = "/tmp/runout-test-sph-XXXXXX", csv[80];
+  int fd = mkstemp(nc);
+  assert_true(fd >= 0);
+  close(fd);
+  snprintf(csv, sizeof csv, "%s.csv", nc);
+  char text[1024];
+  snprintf(text, sizeof text,
+           "[terrain]\ntype = plane_flat\nnx = 60\nny = 20\ndx = 1\nslope_deg = 30\nslope_length = 30\n"
+           "z0 = 30\nboundary = open\n[release]\ntype = box\nx_min = 2\nx_max = 10\ny_min = 5\n"
+           "y_max = 15\ndepth = 2\npore_pressure = 0.4\n[rheology]\nlaw = voellmy\ntan_phi = 0.3\n"
+           "xi = 500\n[solver]\nmethod = sph\nt_end = 4\n[output]\ninterval = 1\ncsv = %s\n", csv);
+  ro_case c;
+  assert_int_equal(caseio_load_string(&c, text, "<sph run>"), RO_OK);
+  run_summary sum;
+  ro_status st = run_case(&c, nc, &sum);
+  if (st != RO_OK) print_error("run_case: %s\n", ro_last_error());
+  assert_int_equal(st, RO_OK);
+  print_message("run_case: %ld steps, runout %.1f m, max speed %.2f m/s, mass error %.1e\n", sum.steps,
+                sum.runout, sum.max_speed, sum.mass_error);
+  assert_true(sum.runout > 5.0 && sum.max_speed > 1.0 && fabs(sum.mass_error) < 1e-13);
+  int ncid, dim, var;
+  size_t len, nt;
+  assert_int_equal(nc_open(nc, NC_NOWRITE, &ncid), NC_NOERR);
+  assert_int_equal(nc_inq_dimid(ncid, "node", &dim), NC_NOERR);
+  assert_int_equal(nc_inq_dimlen(ncid, dim, &len), NC_NOERR);
+  assert_int_equal(nc_inq_dimid(ncid, "time", &dim), NC_NOERR);
+  assert_int_equal(nc_inq_dimlen(ncid, dim, &nt), NC_NOERR);
+  assert_int_equal(nt, 5);
+  assert_int_equal(len, 8 * 10); /* lattice spacing 1 m over the 8 x 10 released cells */
+  const char *names[] = {"node_x", "node_y", "node_velocity_x", "node_velocity_y", "node_depth",
+                         "node_pore_pressure", "node_set", "node_volume", "depth", "pore_pressure_base"};
+  for (size_t k = 0; k < sizeof names / sizeof names[0]; ++k)
+    assert_int_equal(nc_inq_varid(ncid, names[k], &var), NC_NOERR);
+  char solver[16] = {0};
+  assert_int_equal(nc_get_att_text(ncid, NC_GLOBAL, "solver", solver), NC_NOERR);
+  assert_string_equal(solver, "sph");
+  /* node volumes of the file sum to the release volume; node depths positive at the start */
+  double *v = malloc(len * sizeof *v), total = 0.0;
+  assert_int_equal(nc_inq_varid(ncid, "node_volume", &var), NC_NOERR);
+  assert_int_equal(nc_get_var_double(ncid, var, v), NC_NOERR);
+  for (size_t k = 0; k < len; ++k) total += v[k];
+  assert_close(total, 2.0 * 8 * 10, 1e-13, 0.0);
+  size_t start[2] = {0, 0}, count[2] = {1, len};
+  assert_int_equal(nc_inq_varid(ncid, "node_depth", &var), NC_NOERR);
+  assert_int_equal(nc_get_vara_double(ncid, var, start, count, v), NC_NOERR);
+  for (size_t k = 0; k < len; ++k) assert_true(v[k] > 0.0 && v[k] < 2.5);
+  free(v);
+  nc_close(ncid);
+  remove(nc);
+  remove(csv);
+  caseio_clean(&c);
+}
+
 int main(void)
 {
-  const struct CMUnitTest tests[] = {cmocka_unit_test(t_placeholder)};
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(t_kernel_normalisation),
+      cmocka_unit_test(t_kernel_support),
+      cmocka_unit_test(t_kernel_gradient),
+      cmocka_unit_test(t_neighbours_bruteforce),
+      cmocka_unit_test(t_depth_bruteforce),
+      cmocka_unit_test(t_ritter),
+      cmocka_unit_test(t_voellmy_slab),
+      cmocka_unit_test(t_static_mass),
+      cmocka_unit_test(t_volume_conservation),
+      cmocka_unit_test(t_momentum),
+      cmocka_unit_test(t_fv_agreement),
+      cmocka_unit_test(t_thread_independence),
+      cmocka_unit_test(t_create_errors),
+      cmocka_unit_test(t_run_case),
+  };
+#if defined(__GLIBC__) && defined(FE_INVALID)
+  feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
+#endif
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

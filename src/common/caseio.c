@@ -82,6 +82,7 @@ _Static_assert(sizeof(consol_integrator) == sizeof(int), "enum size");
 _Static_assert(sizeof(erosion_kind) == sizeof(int), "enum size");
 _Static_assert(sizeof(solver_kind) == sizeof(int), "enum size");
 _Static_assert(sizeof(limiter_kind) == sizeof(int), "enum size");
+_Static_assert(sizeof(sph_kernel_kind) == sizeof(int), "enum size");
 
 static const enum_name terrain_names[] = {
     {"plane", TERRAIN_PLANE, "inclined plane descending along +x"},
@@ -105,6 +106,8 @@ static const enum_name release_names[] = {
     {"ellipse", RELEASE_ELLIPSE, "uniform depth inside the ellipse (xc, yc, rx, ry)"},
     {"cap", RELEASE_CAP, "parabolic cap of centre depth `depth`"},
     {"raster", RELEASE_RASTER, "depths from a raster on the DEM grid"},
+    {"boxes", RELEASE_BOXES, "several boxes, each with its depth and porosity (boxes)"},
+    {"level", RELEASE_LEVEL, "a lake: depth = level - z where positive, inside the box"},
     {NULL, 0, NULL}};
 
 static const enum_name rheo_names[] = {
@@ -154,6 +157,11 @@ static const enum_name limiter_names[] = {
     {"minmod", LIMITER_MINMOD, "minmod"},
     {"mc", LIMITER_MC, "monotonised central"},
     {"vanleer", LIMITER_VANLEER, "van Leer"},
+    {NULL, 0, NULL}};
+
+static const enum_name kernel_names[] = {
+    {"cubic", SPH_KERNEL_CUBIC, "cubic B-spline, support 2 l"},
+    {"wendland", SPH_KERNEL_WENDLAND, "Wendland C2, support 2 l"},
     {NULL, 0, NULL}};
 
 #define DBL(sec, k, m, unit, def, rng, lo, hi, doc)                                               \
@@ -217,6 +225,10 @@ static const key_info keys[] = {
     DBL("release", "porosity", release.porosity, "", 0.4, R_CLOSED, 0, 0.99, "initial porosity n"),
     DBL("release", "pore_pressure", release.pore_pressure, "", 0, R_CLOSED, 0, 1,
         "initial basal excess pore pressure / submerged weight (1 = liquefied)"),
+    STR("release", "boxes", release.boxes, "",
+        "boxes release: 'x_min x_max y_min y_max depth porosity' per box, separated by ';'"),
+    DBL("release", "level", release.level, "m", 0, R_NONE, 0, 0,
+        "level release: free-surface elevation inside the box"),
 
     /* [material] */
     DBL("material", "rho_s", material.rho_s, "kg/m^3", 2000, R_CLOSED, 100, 20000,
@@ -301,6 +313,13 @@ static const key_info keys[] = {
     DBL("solver", "stop_speed", solver.stop_speed, "m/s", 0, R_CLOSED, 0, 100,
         "stop early once the largest speed falls below this; 0 = never"),
 
+    /* [sph] */
+    DBL("sph", "spacing", sph.spacing, "m", 0, R_CLOSED, 0, 1e4,
+        "node lattice spacing; 0 = the DEM cell size"),
+    DBL("sph", "kappa", sph.kappa, "", 1.3, R_CLOSED, 0.5, 4,
+        "smoothing length factor: l = kappa sqrt(m / H)"),
+    ENUM("sph", "kernel", sph.kernel, SPH_KERNEL_CUBIC, kernel_names, "smoothing kernel"),
+
     /* [output] */
     STR("output", "file", output.file, "runout.nc",
         "netCDF output, relative to the current directory"),
@@ -316,7 +335,8 @@ static const key_info keys[] = {
 
 /* The sections, in the order of the table. */
 static const char *const sections[] = {"terrain", "release", "material", "rheology", "drag",
-                                       "consolidation", "erosion", "screens", "solver", "output"};
+                                       "consolidation", "erosion", "screens", "solver", "sph",
+                                       "output"};
 #define N_SECTIONS (sizeof sections / sizeof sections[0])
 
 /* ------------------------------------------------------------------------------------------------

@@ -54,6 +54,9 @@ enum {
 #define OV_FIRST_DIAG OV_VOLUME
 #define OV_N_DIAG (OV_COUNT - OV_FIRST_DIAG)
 
+/* SPH node variables (time, node), and node_volume (node). */
+enum { ON_X, ON_Y, ON_VX, ON_VY, ON_DEPTH, ON_PORE_PRESSURE, ON_SET, ON_COUNT };
+
 typedef enum { SHAPE_FIELD, SHAPE_MAP, SHAPE_DIAG } out_shape;
 
 typedef struct {
@@ -99,6 +102,24 @@ static const out_var out_vars[OV_COUNT] = {
                        SHAPE_DIAG, 0},
 };
 
+typedef struct {
+  const char *name;
+  const char *long_name;
+  const char *units;
+} out_node_var;
+
+static const out_node_var out_node_vars[ON_COUNT] = {
+    [ON_X] = {"node_x", "x coordinate of the SPH node", "m"},
+    [ON_Y] = {"node_y", "y coordinate of the SPH node", "m"},
+    [ON_VX] = {"node_velocity_x", "depth-averaged velocity of the SPH node, x component", "m s-1"},
+    [ON_VY] = {"node_velocity_y", "depth-averaged velocity of the SPH node, y component", "m s-1"},
+    [ON_DEPTH] = {"node_depth", "vertical flow depth at the SPH node (kernel sum)", "m"},
+    [ON_PORE_PRESSURE] = {"node_pore_pressure", "basal excess pore pressure at the SPH node", "Pa"},
+    [ON_SET] = {"node_set", "node set of the SPH node (0 mixture or solid, 1 fluid)", "1"},
+};
+static const out_node_var out_node_volume = {"node_volume", "fictitious volume of the SPH node",
+                                             "m3"};
+
 struct output_file {
   int ncid;
   FILE *csv;
@@ -118,6 +139,13 @@ struct output_file {
   double *max_depth, *max_speed, *max_pressure; /* running maxima; walls hold the fill value */
   double *deposit;        /* depth of the last frame; walls hold the fill value */
   double *work;           /* scratch field */
+  /* SPH nodes (n_nodes > 0) */
+  ptrdiff_t n_nodes;
+  int dim_node;
+  int var_node[ON_COUNT];
+  int var_node_volume;
+  int node_volume_written;
+  double *node_work;      /* n_nodes scratch values */
 };
 
 /* ---- small helpers ---- */
@@ -187,6 +215,7 @@ static void out_free(output_file *f)
 {
   if (!f) return;
   free(f->block);
+  free(f->node_work);
   free(f->wall);
   free(f->nc_path);
   free(f->csv_path);
@@ -322,6 +351,35 @@ static ro_status out_def_data(output_file *f, int level)
   return RO_OK;
 }
 
+/* Node dimension and variables of an SPH run: (time, node) chunked {1, n_nodes}, deflated like the
+ * fields; node_volume (node). */
+static ro_status out_def_nodes(output_file *f, int level)
+{
+  int rc, dims[2];
+  size_t chunks[2] = {1, (size_t)f->n_nodes};
+  ro_status s;
+  if ((rc = nc_def_dim(f->ncid, "node", (size_t)f->n_nodes, &f->dim_node)) != NC_NOERR)
+    return out_nc_error(f->nc_path, rc, "defining the node dimension");
+  dims[0] = f->dim_time;
+  dims[1] = f->dim_node;
+  for (int v = 0; v < ON_COUNT; v++) {
+    const out_node_var *d = &out_node_vars[v];
+    if ((rc = nc_def_var(f->ncid, d->name, NC_DOUBLE, 2, dims, &f->var_node[v])) != NC_NOERR)
+      return out_nc_error(f->nc_path, rc, "defining %s", d->name);
+    if ((s = out_def_attrs(f, f->var_node[v], d->name, d->long_name, d->units, 0)) != RO_OK)
+      return s;
+    if ((rc = nc_def_var_chunking(f->ncid, f->var_node[v], NC_CHUNKED, chunks)) != NC_NOERR)
+      return out_nc_error(f->nc_path, rc, "chunking of %s", d->name);
+    if (level > 0 && (rc = nc_def_var_deflate(f->ncid, f->var_node[v], 1, 1, level)) != NC_NOERR)
+      return out_nc_error(f->nc_path, rc, "deflate of %s", d->name);
+  }
+  if ((rc = nc_def_var(f->ncid, out_node_volume.name, NC_DOUBLE, 1, &f->dim_node,
+                       &f->var_node_volume)) != NC_NOERR)
+    return out_nc_error(f->nc_path, rc, "defining %s", out_node_volume.name);
+  return out_def_attrs(f, f->var_node_volume, out_node_volume.name, out_node_volume.long_name,
+                       out_node_volume.units, 0);
+}
+
 static ro_status out_def_globals(output_file *f, const terrain *t, const output_meta *meta)
 {
   char stamp[32] = "unknown time";
@@ -394,6 +452,10 @@ ro_status output_open(output_file **out, const char *nc_path, const char *csv_pa
     return ro_error(RO_EINPUT, "%s: empty grid (%td x %td cells)", nc_path, t->grid.nx, t->grid.ny);
   if (meta->deflate < 0 || meta->deflate > 9)
     return ro_error(RO_EINPUT, "%s: deflate level %d outside 0..9", nc_path, meta->deflate);
+  if (meta->n_nodes < 0 || (size_t)meta->n_nodes > SIZE_MAX / sizeof(double) ||
+      (size_t)meta->n_nodes * sizeof(double) > OUTPUT_CHUNK_BYTES_MAX)
+    return ro_error(RO_EINPUT, "%s: %td SPH nodes: the node dimension must hold 0 to %zu nodes",
+                    nc_path, meta->n_nodes, OUTPUT_CHUNK_BYTES_MAX / sizeof(double));
   if (!isfinite(meta->rho) || meta->rho < 0)
     return ro_error(RO_EINPUT, "%s: density %g for max_pressure is not a finite value >= 0",
                     nc_path, meta->rho);
@@ -412,7 +474,11 @@ ro_status output_open(output_file **out, const char *nc_path, const char *csv_pa
   f->csv_path = out_strdup(csv_path);
   f->block = malloc(5 * (size_t)f->n * sizeof(double));
   f->wall = malloc((size_t)f->n);
-  if (!f->nc_path || !f->csv_path || !f->block || !f->wall) {
+  f->n_nodes = meta->n_nodes;
+  f->dim_node = f->var_node_volume = -1;
+  for (int v = 0; v < ON_COUNT; v++) f->var_node[v] = -1;
+  if (f->n_nodes > 0) f->node_work = malloc((size_t)f->n_nodes * sizeof(double));
+  if (!f->nc_path || !f->csv_path || !f->block || !f->wall || (f->n_nodes > 0 && !f->node_work)) {
     out_free(f);
     return ro_error(RO_ENOMEM, "%s: output workspaces for %td cells", nc_path,
                     ro_grid_size(&t->grid));
@@ -438,6 +504,7 @@ ro_status output_open(output_file **out, const char *nc_path, const char *csv_pa
   if ((s = out_def_coords(f)) != RO_OK) goto fail;
   if (t->crs_wkt && (s = out_def_crs(f, t->crs_wkt)) != RO_OK) goto fail;
   if ((s = out_def_data(f, meta->deflate)) != RO_OK) goto fail;
+  if (f->n_nodes > 0 && (s = out_def_nodes(f, meta->deflate)) != RO_OK) goto fail;
   if ((s = out_def_globals(f, t, meta)) != RO_OK) goto fail;
   if ((rc = nc_enddef(f->ncid)) != NC_NOERR) {
     s = out_nc_error(nc_path, rc, "ending define mode");
@@ -584,6 +651,58 @@ ro_status output_write(output_file *f, double t, const output_frame *fr, const o
 
 csv_fail:
   return ro_error(RO_EIO, "%s: writing a row: %s", f->csv_path, strerror(errno));
+}
+
+/* ---- SPH nodes ---- */
+
+/* One node variable of snapshot n_frames - 1: values of active nodes, fill elsewhere; `fallback`
+ * for every active node when src is NULL. */
+static ro_status out_put_node_var(output_file *f, int varid, const char *name, const double *src,
+                                  const unsigned char *active, double fallback)
+{
+  size_t start[2] = {f->n_frames - 1, 0}, count[2] = {1, (size_t)f->n_nodes};
+  double *w = f->node_work;
+  int rc;
+  for (ptrdiff_t k = 0; k < f->n_nodes; k++)
+    w[k] = (active && !active[k]) ? OUTPUT_FILL : src ? src[k] : fallback;
+  if ((rc = nc_put_vara_double(f->ncid, varid, start, count, w)) != NC_NOERR)
+    return out_nc_error(f->nc_path, rc, "writing %s of frame %zu", name, f->n_frames - 1);
+  return RO_OK;
+}
+
+ro_status output_write_nodes(output_file *f, const output_nodes *nd)
+{
+  ro_status s;
+  int rc;
+  if (!f) return ro_error(RO_EINPUT, "output_write_nodes: no output file");
+  if (f->n_nodes == 0)
+    return ro_error(RO_EINPUT, "%s: node data for a file opened without nodes (meta.n_nodes = 0)",
+                    f->nc_path);
+  if (!nd || nd->n != f->n_nodes || !nd->x || !nd->y || !nd->velocity_x || !nd->velocity_y ||
+      !nd->depth)
+    return ro_error(RO_EINPUT, "%s: node data must hold %td nodes with x, y, velocity and depth",
+                    f->nc_path, f->n_nodes);
+  if (f->n_frames == 0)
+    return ro_error(RO_EINPUT, "%s: node data before the first snapshot (call output_write first)",
+                    f->nc_path);
+  const double *src[ON_COUNT] = {[ON_X] = nd->x, [ON_Y] = nd->y, [ON_VX] = nd->velocity_x,
+                                 [ON_VY] = nd->velocity_y, [ON_DEPTH] = nd->depth,
+                                 [ON_PORE_PRESSURE] = nd->pore_pressure, [ON_SET] = nd->set};
+  for (int v = 0; v < ON_COUNT; v++) {
+    double fallback = v == ON_SET ? 0.0 : OUTPUT_FILL;
+    if ((s = out_put_node_var(f, f->var_node[v], out_node_vars[v].name, src[v], nd->active,
+                              fallback)) != RO_OK)
+      return s;
+  }
+  if (!f->node_volume_written && nd->volume) {
+    size_t start = 0, count = (size_t)f->n_nodes;
+    if ((rc = nc_put_vara_double(f->ncid, f->var_node_volume, &start, &count, nd->volume)) !=
+        NC_NOERR)
+      return out_nc_error(f->nc_path, rc, "writing %s", out_node_volume.name);
+    f->node_volume_written = 1;
+  }
+  if ((rc = nc_sync(f->ncid)) != NC_NOERR) return out_nc_error(f->nc_path, rc, "sync");
+  return RO_OK;
 }
 
 /* ---- close ---- */

@@ -7,7 +7,9 @@
  *              pore_pressure_base (time,y,x);
  *   maps: max_depth, max_speed, max_pressure, deposit_depth (y,x);
  *   diagnostics (time): volume, volume_solid, volume_fluid, mass_error, kinetic_energy,
- *              front_position, mean_speed.
+ *              front_position, mean_speed;
+ *   SPH runs (meta.n_nodes > 0): node_x, node_y, node_velocity_x, node_velocity_y, node_depth,
+ *              node_pore_pressure, node_set (time,node); node_volume (node).
  * Every frame is followed by nc_sync and the maps are rewritten, so the file stays readable with the
  * last complete snapshot if the run stops. */
 #ifndef RUNOUT_OUTPUT_H
@@ -47,7 +49,22 @@ typedef struct {
   int two_phase;
   double rho;              /* mixture density for max_pressure = rho v^2 (kg/m^3) */
   int deflate;             /* 0..9 */
+  ptrdiff_t n_nodes;       /* SPH: length of the node dimension; 0 = no node variables */
 } output_meta;
+
+/* Node data of an SPH run at one snapshot: arrays of n values (n = meta.n_nodes), indexed by the
+ * node's number, which a node keeps for the whole run. Nodes with active[k] == 0 (they have left
+ * the domain) are written as _FillValue. */
+typedef struct {
+  ptrdiff_t n;
+  const unsigned char *active;   /* NULL: every node active */
+  const double *x, *y;           /* position (m) */
+  const double *velocity_x, *velocity_y; /* m/s */
+  const double *depth;           /* vertical depth from the kernel sum (m) */
+  const double *pore_pressure;   /* basal excess pore pressure (Pa); NULL: fill */
+  const double *set;             /* node set: 0 mixture (two-phase: 0 solid, 1 fluid); NULL: 0 */
+  const double *volume;          /* fictitious volume m (m^3), constant; written once */
+} output_nodes;
 
 typedef struct output_file output_file;
 
@@ -57,6 +74,11 @@ ro_status output_open(output_file **out, const char *nc_path, const char *csv_pa
 
 /* Append one snapshot at time t (s): fields, diagnostics; updates the maps from this frame. */
 ro_status output_write(output_file *f, double t, const output_frame *fr, const output_diag *d);
+
+/* Node data of the snapshot that the last output_write appended (call it right after output_write;
+ * until then that snapshot's node variables hold fill). Needs meta.n_nodes == nd->n > 0. Syncs the
+ * file; never allocates. */
+ro_status output_write_nodes(output_file *f, const output_nodes *nd);
 
 /* Update the maxima from an intermediate state (between snapshots); cheap, no I/O. */
 void output_track_maxima(output_file *f, const output_frame *fr);

@@ -43,7 +43,7 @@ typedef struct {
 } terrain_params;
 
 /* ---- [release] ---- */
-typedef enum { RELEASE_BOX, RELEASE_ELLIPSE, RELEASE_CAP, RELEASE_RASTER } release_kind;
+typedef enum { RELEASE_BOX, RELEASE_ELLIPSE, RELEASE_CAP, RELEASE_RASTER, RELEASE_BOXES, RELEASE_LEVEL } release_kind;
 
 typedef struct {
   release_kind kind;
@@ -53,6 +53,8 @@ typedef struct {
   double depth;               /* vertical depth (m): box/ellipse uniform, cap at the centre */
   double porosity;            /* initial porosity n (-) */
   double pore_pressure;       /* initial relative basal excess pore pressure (-, 0..1) */
+  char boxes[1024];           /* boxes: "x_min x_max y_min y_max depth porosity; ..." (m, m, -) */
+  double level;               /* level: free-surface elevation of a lake in the box (m) */
 } release_params;
 
 /* ---- [material] ---- */
@@ -141,6 +143,14 @@ typedef struct {
   double stop_speed;          /* stop the run at a snapshot where the max speed < stop_speed (0 = off) */
 } solver_params;
 
+/* ---- [sph] ---- */
+typedef enum { SPH_KERNEL_CUBIC, SPH_KERNEL_WENDLAND } sph_kernel_kind;
+typedef struct {
+  double spacing;             /* node lattice spacing (m); 0 = the DEM cell size */
+  double kappa;               /* smoothing length l = kappa sqrt(m / H) (-) */
+  sph_kernel_kind kernel;     /* smoothing kernel */
+} sph_params;
+
 /* ---- [output] ---- */
 typedef struct {
   char file[RO_PATH_MAX];     /* netCDF output (relative to the current directory) */
@@ -164,6 +174,7 @@ typedef struct {
   erosion_params erosion;
   screen_params screens;
   solver_params solver;
+  sph_params sph;
   output_params output;
 } ro_case;
 

@@ -19,6 +19,8 @@ static const char *release_kind_name(release_kind k)
   case RELEASE_ELLIPSE: return "ellipse";
   case RELEASE_CAP: return "cap";
   case RELEASE_RASTER: return "raster";
+  case RELEASE_BOXES: return "boxes";
+  case RELEASE_LEVEL: return "level";
   default: return "unknown";
   }
 }
@@ -39,6 +41,57 @@ static ro_status check_shape(const ro_case *c)
     return ro_error(RO_EINPUT, "%s: [release] rx = %g, ry = %g: a %s release needs positive semi-axes",
                     c->path, p->rx, p->ry, name);
   }
+  return RO_OK;
+}
+
+/* Boxes "x_min x_max y_min y_max depth porosity; ...": uniform depth and porosity in each box (on
+ * cell centres; a later box wins where boxes overlap); the porosity goes to r->porosity_cell. */
+static ro_status fill_boxes(release *r, const ro_case *c, const ro_grid *g)
+{
+  const ptrdiff_t n = ro_grid_size(g);
+  r->porosity_cell = malloc((size_t)n * sizeof *r->porosity_cell);
+  if (!r->porosity_cell) return ro_error(RO_ENOMEM, "release porosity of %td cells: out of memory", n);
+  for (ptrdiff_t k = 0; k < n; k++) r->porosity_cell[k] = c->release.porosity;
+  const char *s = c->release.boxes;
+  int boxes = 0;
+  for (int box = 1; *s; ++box) {
+    const char *end = strchr(s, ';');
+    size_t len = end ? (size_t)(end - s) : strlen(s);
+    char buf[256];
+    if (len >= sizeof buf)
+      return ro_error(RO_EINPUT, "%s: [release] boxes: box %d is too long", c->path, box);
+    memcpy(buf, s, len);
+    buf[len] = '\0';
+    s += len + (end ? 1 : 0);
+    if (strspn(buf, " \t") == len) continue;
+    double v[6];
+    char *q = buf, *e;
+    int k = 0;
+    for (; k < 6; ++k) {
+      v[k] = strtod(q, &e);
+      if (e == q || !isfinite(v[k])) break;
+      q = e;
+    }
+    if (k < 6 || strspn(q, " \t") != strlen(q))
+      return ro_error(RO_EINPUT, "%s: [release] boxes = %s: box %d '%s' needs six numbers x_min x_max y_min "
+                      "y_max depth porosity (m, m, m, m, m, -)", c->path, c->release.boxes, box, buf);
+    if (!(v[0] < v[1]) || !(v[2] < v[3]) || !(v[4] >= 0.0) || !(v[5] >= 0.0 && v[5] <= 0.99))
+      return ro_error(RO_EINPUT, "%s: [release] boxes: box %d has x_min = %g, x_max = %g, y_min = %g, "
+                      "y_max = %g, depth = %g, porosity = %g: needs x_min < x_max, y_min < y_max, "
+                      "depth >= 0 and 0 <= porosity <= 0.99", c->path, box, v[0], v[1], v[2], v[3], v[4], v[5]);
+    for (ptrdiff_t j = 0; j < g->ny; j++)
+      for (ptrdiff_t i = 0; i < g->nx; i++) {
+        const double x = ro_grid_xc(g, i), y = ro_grid_yc(g, j);
+        if (x >= v[0] && x <= v[1] && y >= v[2] && y <= v[3]) {
+          r->depth[ro_grid_index(g, i, j)] = v[4];
+          r->porosity_cell[ro_grid_index(g, i, j)] = v[5];
+        }
+      }
+    ++boxes;
+  }
+  if (boxes == 0)
+    return ro_error(RO_EINPUT, "%s: [release] type = boxes needs [release] boxes = 'x_min x_max y_min "
+                    "y_max depth porosity; ...'", c->path);
   return RO_OK;
 }
 
@@ -112,9 +165,9 @@ ro_status release_build(release *r, const ro_case *c, const terrain *t)
   if (!t->z || !t->kind || g->nx < 1 || g->ny < 1)
     return ro_error(RO_EINPUT, "%s: [release] needs a terrain grid, and the terrain is empty", c->path);
   if (p->kind != RELEASE_BOX && p->kind != RELEASE_ELLIPSE && p->kind != RELEASE_CAP &&
-      p->kind != RELEASE_RASTER)
+      p->kind != RELEASE_RASTER && p->kind != RELEASE_BOXES && p->kind != RELEASE_LEVEL)
     return ro_error(RO_EINPUT, "%s: [release] unknown release kind %d", c->path, (int)p->kind);
-  if (p->kind != RELEASE_RASTER) {
+  if (p->kind != RELEASE_RASTER && p->kind != RELEASE_BOXES && p->kind != RELEASE_LEVEL) {
     st = check_shape(c);
     if (st != RO_OK) return st;
   }
@@ -122,12 +175,26 @@ ro_status release_build(release *r, const ro_case *c, const terrain *t)
   r->depth = calloc((size_t)n, sizeof *r->depth);
   if (!r->depth) return ro_error(RO_ENOMEM, "release depth of %td cells: out of memory", n);
 
-  if (p->kind == RELEASE_RASTER) {
-    st = read_raster(r, c, t);
+  if (p->kind == RELEASE_RASTER || p->kind == RELEASE_BOXES) {
+    st = p->kind == RELEASE_RASTER ? read_raster(r, c, t) : fill_boxes(r, c, g);
     if (st != RO_OK) {
       release_clean(r);
       return st;
     }
+  } else if (p->kind == RELEASE_LEVEL) {
+    if (!(p->x_min < p->x_max) || !(p->y_min < p->y_max)) {
+      release_clean(r);
+      return ro_error(RO_EINPUT, "%s: [release] level release in the box x_min = %g, x_max = %g, "
+                      "y_min = %g, y_max = %g: needs x_min < x_max and y_min < y_max", c->path, p->x_min,
+                      p->x_max, p->y_min, p->y_max);
+    }
+    for (ptrdiff_t j = 0; j < g->ny; j++)
+      for (ptrdiff_t i = 0; i < g->nx; i++) {
+        const double x = ro_grid_xc(g, i), y = ro_grid_yc(g, j);
+        const ptrdiff_t k = ro_grid_index(g, i, j);
+        if (x >= p->x_min && x <= p->x_max && y >= p->y_min && y <= p->y_max && p->level > t->z[k])
+          r->depth[k] = p->level - t->z[k];
+      }
   } else {
     fill_shape(r, p, g);
   }
