@@ -94,5 +94,5 @@ benchmarks: $(EXTRA_PROGRAMS)
 AM_TESTS_ENVIRONMENT = RUNOUT='$(abs_top_builddir)/runout$(EXEEXT)'; export RUNOUT; \
 	RO_TEST_DATA='$(abs_top_srcdir)/tests/data'; export RO_TEST_DATA; OMP_NUM_THREADS=2; export OMP_NUM_THREADS;
 
-EXTRA_DIST = tests/test_cli.sh tests/data docs scripts/install-deps scripts/runout-plot.in .ci/run README.md
+EXTRA_DIST = tests/test_cli.sh tests/data docs benchmarks/seed000 scripts/install-deps scripts/runout-plot.in .ci/run README.md
 CLEANFILES = tests/*.nc tests/*.csv $(EXTRA_PROGRAMS)
