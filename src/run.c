@@ -42,9 +42,9 @@ ro_status run_check_supported(const ro_case *c)
     return ro_error(RO_EUNSUPPORTED, "%s: [consolidation] model = cosine with method = sph: the SPH "
                     "solver of this version carries the relative pore pressure unchanged; use "
                     "method = fv or model = none", c->path);
-  if (c->erosion.law != EROSION_NONE && !(c->erosion.max_depth > 0.0))
+  if (c->erosion.law != EROSION_NONE && !(c->erosion.max_depth > 0.0) && !c->erosion.file[0])
     return ro_error(RO_EINPUT, "%s: [erosion] law = hungr with max_depth = 0: nothing can be eroded; "
-                    "set [erosion] max_depth > 0 m", c->path);
+                    "set [erosion] max_depth > 0 m or an erodible-depth raster [erosion] file", c->path);
   int screens = c->screens.file[0] || strspn(c->screens.rectangles, " \t;") != strlen(c->screens.rectangles);
   if (screens)
     return ro_error(RO_EUNSUPPORTED, "%s: [screens]: drainage screens act through the fd consolidation "

@@ -14,7 +14,7 @@
 #include "caseio.h"
 #include "status.h"
 
-#define N_KEYS 83 /* keys in the table of caseio.c and in docs/case-file.md */
+#define N_KEYS 84 /* keys in the table of caseio.c and in docs/case-file.md */
 
 /* ---- helpers ---- */
 
@@ -390,6 +390,7 @@ static const char full_case[] =
     "e_s = 0.005\n"
     "max_depth = 2\n"
     "bed_porosity = 0.3\n"
+    "file = erodible.asc\n"
     "\n"
     "[screens]\n"
     "file = screens.asc\n"

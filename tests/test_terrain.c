@@ -930,6 +930,50 @@ static void t_screens_errors(void **state)
   }
 }
 
+/* ---- erodible depth: constant, or a raster ([erosion] file) ---- */
+static void t_erodible_raster(void **state)
+{
+  (void)state;
+  char dir[] = "/tmp/runout-test-erodible-XXXXXX", path[256], text[600];
+  assert_non_null(mkdtemp(dir));
+  snprintf(path, sizeof path, "%s/erodible.asc", dir);
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fprintf(f, "ncols 4\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\nNODATA_value -9999\n"
+             "0.5 1.5 -9999 2\n0 0.25 3 4\n");
+  fclose(f);
+  ro_case c;
+  terrain t;
+  snprintf(text, sizeof text,
+           "[terrain]\ntype = plane\nnx = 4\nny = 2\ndx = 1\n[erosion]\nlaw = hungr\nmax_depth = 7\n"
+           "file = %s\n", path);
+  assert_int_equal(caseio_load_string(&c, text, "erodible.ini"), RO_OK);
+  assert_int_equal(terrain_build(&t, &c), RO_OK);
+  /* rows north to south in the file; j = 0 is the south row */
+  const double want[8] = {0, 0.25, 3, 4, 0.5, 1.5, 0, 2};
+  for (int k = 0; k < 8; k++) assert_close(t.erodible[k], want[k], 0, 0);
+  terrain_clean(&t);
+  caseio_clean(&c);
+  /* without the raster: max_depth everywhere */
+  assert_int_equal(caseio_load_string(&c, "[terrain]\ntype = plane\nnx = 4\nny = 2\n[erosion]\nlaw = hungr\n"
+                                         "max_depth = 7\n", "erodible.ini"), RO_OK);
+  assert_int_equal(terrain_build(&t, &c), RO_OK);
+  for (int k = 0; k < 8; k++) assert_close(t.erodible[k], 7.0, 0, 0);
+  terrain_clean(&t);
+  caseio_clean(&c);
+  /* a negative erodible depth is an error naming the file */
+  f = fopen(path, "w");
+  fprintf(f, "ncols 4\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n0 0 -1 0\n0 0 0 0\n");
+  fclose(f);
+  assert_int_equal(caseio_load_string(&c, text, "erodible.ini"), RO_OK);
+  assert_int_equal(terrain_build(&t, &c), RO_EINPUT);
+  assert_non_null(strstr(ro_last_error(), "[erosion] file"));
+  assert_non_null(strstr(ro_last_error(), "negative erodible depth"));
+  caseio_clean(&c);
+  remove(path);
+  rmdir(dir);
+}
+
 int main(void)
 {
   const struct CMUnitTest tests[] = {
@@ -976,6 +1020,7 @@ int main(void)
     cmocka_unit_test(t_screens_rectangles),
     cmocka_unit_test(t_screens_raster),
     cmocka_unit_test(t_screens_errors),
+    cmocka_unit_test(t_erodible_raster),
   };
   return cmocka_run_group_tests(tests, group_setup, group_teardown);
 }

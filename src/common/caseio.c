@@ -286,6 +286,8 @@ static const key_info keys[] = {
         "largest erodible depth"),
     DBL("erosion", "bed_porosity", erosion.bed_porosity, "", 0.4, R_CLOSED, 0, 0.99,
         "porosity of the eroded bed"),
+    STR("erosion", "file", erosion.file, "",
+        "raster of erodible depth (m) on the DEM grid; empty: max_depth everywhere"),
 
     /* [screens] */
     STR("screens", "file", screens.file, "",

@@ -115,7 +115,8 @@ typedef enum { EROSION_NONE, EROSION_HUNGR } erosion_kind;
 typedef struct {
   erosion_kind law;
   double e_s;                 /* Hungr's growth rate E_s (1/m) */
-  double max_depth;           /* maximum erodible depth (m) */
+  double max_depth;           /* maximum erodible depth (m), where no raster gives it */
+  char file[RO_PATH_MAX];     /* raster of erodible depth (m) on the DEM grid; "" = max_depth everywhere */
   double bed_porosity;        /* porosity of the eroded bed (-) */
 } erosion_params;
 

@@ -451,6 +451,27 @@ ro_status terrain_build(terrain *t, const ro_case *c)
       return ro_error(RO_ENOMEM, "erodible depth of %td cells: out of memory", n);
     }
     for (ptrdiff_t k = 0; k < n; k++) t->erodible[k] = c->erosion.max_depth;
+    if (c->erosion.file[0] != '\0') {
+      terrain m;
+      st = terrain_read_raster(t, c, "[erosion] file", c->erosion.file, &m);
+      if (st != RO_OK) {
+        terrain_clean(t);
+        return st;
+      }
+      for (ptrdiff_t k = 0; k < n && st == RO_OK; k++) {
+        double v = m.kind[k] == TERRAIN_INSIDE ? m.z[k] : 0.0; /* nodata: not erodible */
+        if (!(v >= 0.0))
+          st = ro_error(RO_EINPUT, "%s: [erosion] file %s: negative erodible depth %g at cell i = %td, "
+                        "j = %td (j counted from the south)", c->path, m.source, v, k % t->grid.nx,
+                        k / t->grid.nx);
+        t->erodible[k] = v;
+      }
+      terrain_clean(&m);
+      if (st != RO_OK) {
+        terrain_clean(t);
+        return st;
+      }
+    }
   }
   st = build_screens(t, c);
   if (st != RO_OK) {
