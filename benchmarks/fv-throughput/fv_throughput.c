@@ -2,7 +2,8 @@
  * (one full second-order time step of one cell) on
  *   wet:      a fully wet 1000 x 1000 grid (a Gaussian hump of water on a 1 m deep lake, frictionless),
  *   dambreak: a dam break on a plane running out onto a flat, where most cells stay dry (Voellmy),
- * with the thread count of OMP_NUM_THREADS / --threads. Prints one line per case.
+ * each one-phase and two-phase (solid + water with Anderson drag), with the thread count of
+ * OMP_NUM_THREADS / --threads. Prints one line per case.
  *   fv_throughput [--threads N] [--n N] [--steps S] [--case wet|dambreak|all] */
 #include "config.h"
 
@@ -56,7 +57,7 @@ static int run(const char *name, const char *text, int steps, int gaussian)
 #ifdef _OPENMP
   threads = omp_get_max_threads();
 #endif
-  printf("%-9s grid %5td x %-5td threads %d  steps %4d  wall %7.3f s  active cells/step %9.0f  "
+  printf("%-12s grid %5td x %-5td threads %d  steps %4d  wall %7.3f s  active cells/step %9.0f  "
          "%.3e cell updates/s  (%.3e grid cells x steps/s)\n",
          name, t.grid.nx, t.grid.ny, threads, steps, wall, upd / steps, upd / wall,
          (double)t.grid.nx * (double)t.grid.ny * steps / wall);
@@ -88,20 +89,23 @@ int main(int argc, char **argv)
   }
   char text[2048];
   int st = 0;
-  if (!strcmp(which, "all") || !strcmp(which, "wet")) {
-    snprintf(text, sizeof text,
-             "[terrain]\ntype = plane\nslope_deg = 0\nnx = %d\nny = %d\ndx = 1\n"
-             "[release]\ntype = box\nx_min = -1\nx_max = 1e9\ny_min = -1\ny_max = 1e9\ndepth = 1\n"
-             "[rheology]\nlaw = none\n", n, n);
-    st |= run("wet", text, steps, 1);
-  }
-  if (!strcmp(which, "all") || !strcmp(which, "dambreak")) {
-    snprintf(text, sizeof text,
-             "[terrain]\ntype = plane_flat\nslope_deg = 20\nslope_length = %g\nnx = %d\nny = %d\ndx = 1\n"
-             "z0 = 500\n[release]\ntype = box\nx_min = 20\nx_max = 120\ny_min = %g\ny_max = %g\n"
-             "depth = 5\n[rheology]\nlaw = voellmy\ntan_phi = 0.2\nxi = 500\n",
-             0.6 * n, n, n, 0.45 * n, 0.55 * n);
-    st |= run("dambreak", text, 4 * steps, 0);
+  static const char *two = "[solver]\nphases = 2\n[drag]\nlaw = anderson\nv_t = 1e-3\n";
+  for (int ph = 1; ph <= 2; ++ph) {
+    if (!strcmp(which, "all") || !strcmp(which, "wet")) {
+      snprintf(text, sizeof text,
+               "[terrain]\ntype = plane\nslope_deg = 0\nnx = %d\nny = %d\ndx = 1\n"
+               "[release]\ntype = box\nx_min = -1\nx_max = 1e9\ny_min = -1\ny_max = 1e9\ndepth = 1\n"
+               "[rheology]\nlaw = none\n%s", n, n, ph == 2 ? two : "");
+      st |= run(ph == 2 ? "wet-2ph" : "wet", text, steps, 1);
+    }
+    if (!strcmp(which, "all") || !strcmp(which, "dambreak")) {
+      snprintf(text, sizeof text,
+               "[terrain]\ntype = plane_flat\nslope_deg = 20\nslope_length = %g\nnx = %d\nny = %d\ndx = 1\n"
+               "z0 = 500\n[release]\ntype = box\nx_min = 20\nx_max = 120\ny_min = %g\ny_max = %g\n"
+               "depth = 5\n[rheology]\nlaw = voellmy\ntan_phi = 0.2\nxi = 500\n%s",
+               0.6 * n, n, n, 0.45 * n, 0.55 * n, ph == 2 ? two : "");
+      st |= run(ph == 2 ? "dambreak-2ph" : "dambreak", text, 4 * steps, 0);
+    }
   }
   return st;
 }
