@@ -34,21 +34,17 @@ ro_status run_check_supported(const ro_case *c)
   if (c->solver.phases == 1 && c->drag.law != DRAG_NONE)
     return ro_error(RO_EINPUT, "%s: [drag] law is set but drag acts between two phases; a one-phase "
                     "run needs law = none (or [solver] phases = 2)", c->path);
-  if (c->consolidation.model == CONSOL_FD)
-    return ro_error(RO_EUNSUPPORTED, "%s: [consolidation] model = fd: the finite-difference columns are "
-                    "not carried by the solvers of this version yet; use model = cosine (finite volumes) "
-                    "or none", c->path);
-  if (c->consolidation.model == CONSOL_COSINE && sph)
-    return ro_error(RO_EUNSUPPORTED, "%s: [consolidation] model = cosine with method = sph: the SPH "
-                    "solver of this version carries the relative pore pressure unchanged; use "
-                    "method = fv or model = none", c->path);
+  if (c->consolidation.model != CONSOL_NONE && sph)
+    return ro_error(RO_EUNSUPPORTED, "%s: [consolidation] model = %s with method = sph: the SPH solver of "
+                    "this version carries the relative pore pressure unchanged; use method = fv or "
+                    "model = none", c->path, c->consolidation.model == CONSOL_FD ? "fd" : "cosine");
   if (c->erosion.law != EROSION_NONE && !(c->erosion.max_depth > 0.0) && !c->erosion.file[0])
     return ro_error(RO_EINPUT, "%s: [erosion] law = hungr with max_depth = 0: nothing can be eroded; "
                     "set [erosion] max_depth > 0 m or an erodible-depth raster [erosion] file", c->path);
   int screens = c->screens.file[0] || strspn(c->screens.rectangles, " \t;") != strlen(c->screens.rectangles);
-  if (screens)
+  if (screens && (sph || c->consolidation.model != CONSOL_FD))
     return ro_error(RO_EUNSUPPORTED, "%s: [screens]: drainage screens act through the fd consolidation "
-                    "columns, which the solvers of this version do not run yet", c->path);
+                    "columns: they need [consolidation] model = fd and method = fv", c->path);
   if (c->solver.method == SOLVER_SPH && c->erosion.law != EROSION_NONE)
     return ro_error(RO_EUNSUPPORTED, "%s: [erosion] law = %s with [solver] method = sph: the SPH solver "
                     "of this version has no erosion; use method = fv or [erosion] law = none", c->path,

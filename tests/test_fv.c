@@ -586,6 +586,47 @@ static void consolidating_layer(int phases, const char *extra, double cv, double
   sim_close(&s);
 }
 
+/* FD columns (seed 001 Eq. 26) in every cell, started in the first mode cos(pi zeta / 2): at rest the
+ * mode decays as the single cosine mode does, to the column's discretisation error; over a drainage
+ * screen the base is drained and the basal excess pressure is zero. */
+static void t_consolidation_fd(void **state)
+{
+  (void)state;
+  const char *integ[2] = {"ftcs", "cvode"};
+  for (int q = 0; q < 2; ++q) {
+    char extra[256];
+    snprintf(extra, sizeof extra, "[consolidation]\nmodel = fd\ncv = 0.01\nnz = 41\nintegrator = %s\n"
+             "rtol = 1e-8\natol = 1e-6\n", integ[q]);
+    char text[1024];
+    snprintf(text, sizeof text,
+             "[terrain]\ntype = plane\nslope_deg = 0\nnx = 20\nny = 10\ndx = 1\nboundary = wall\n"
+             "[release]\ntype = box\nx_min = -1\nx_max = 100\ny_min = -1\ny_max = 100\ndepth = 2\n"
+             "porosity = 0.4\npore_pressure = 0.8\n[material]\nrho_s = 2000\nrho_w = 1000\n"
+             "[rheology]\nlaw = coulomb\ntan_phi = 0.5\n[screens]\nrectangles = 0 5 0 10\n"
+             "[solver]\ndt_max = 0.5\n%s", extra);
+    sim s;
+    sim_open(&s, text);
+    sim_start(&s);
+    sim_run(&s, 100.0);
+    output_frame fr;
+    fv_frame(s.fv, &fr);
+    const double p0 = 0.8 * 0.6 * 1000.0 * G * 2.0, pe = p0 * exp(-0.01 * M_PI * M_PI / 16.0 * 100.0);
+    double worst = 0.0, screen = 0.0;
+    for (ptrdiff_t j = 0; j < 10; ++j)
+      for (ptrdiff_t i = 0; i < 20; ++i) {
+        double pb = fr.pore_pressure_base[j * 20 + i];
+        if (i < 5) screen = fmax(screen, fabs(pb));
+        else if (i >= 7) worst = fmax(worst, fabs(pb - pe)); /* away from the screen's edge */
+      }
+    print_message("fd columns (%s, nz 41): p_b %.6g Pa after 100 s (first mode %.6g, max error %.1e "
+                  "relative); on the screen max |p_b| = %.1e Pa\n", integ[q], fr.pore_pressure_base[15],
+                  pe, worst / pe, screen);
+    assert_true(worst < 1e-3 * pe);
+    assert_true(screen == 0.0);
+    sim_close(&s);
+  }
+}
+
 static void t_consolidation_cosine(void **state)
 {
   (void)state;
@@ -679,6 +720,7 @@ int main(void)
       cmocka_unit_test(t_erosion_slab),
       cmocka_unit_test(t_mass_conservation),
       cmocka_unit_test(t_consolidation_cosine),
+      cmocka_unit_test(t_consolidation_fd),
       cmocka_unit_test(t_two_phase_strong_drag),
       cmocka_unit_test(t_two_phase_ritter),
       cmocka_unit_test(t_two_phase_saturated_slope),

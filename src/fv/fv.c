@@ -39,8 +39,13 @@ struct fv_solver {
   rheo_params rheo;
   int has_yield;             /* the law has a yield stress: static friction lock on (phase 0) */
   drag_params drag;
-  consol_params consol;      /* model: none (P carried as a ratio) or cosine (dp_b carried, seed 001) */
-  double cv;                 /* consolidation coefficient (m^2/s), cosine model */
+  consol_params consol;      /* model: none (P carried as a ratio), cosine or fd (dp_b carried) */
+  double cv;                 /* consolidation coefficient (m^2/s) */
+  consol_columns *cols;      /* fd model: one column per cell (compact index), carried with phase 0 */
+  consol_input *cin;         /* fd model: per-column inputs of an advance */
+  ptrdiff_t nz;              /* fd model: points per column */
+  double *colp0, *colpn;     /* fd model: column values at the step start / of the new stage */
+  unsigned char *screen;     /* drainage screens (compact), or NULL */
   double rho_s, rho_w, n0, rho; /* grains, fluid, release porosity, release mixture density */
   double rho_ph[FV_NPH];     /* density of each phase's momentum: rho (one phase) or rho_s, rho_w */
   double r;                  /* rho_w / rho_s in two-phase runs, 0 in one-phase runs */
@@ -147,6 +152,11 @@ static void fv__free_all(fv_solver *s)
   free(s->kind);
   free(s->held);
   free(s->bed.kind);
+  consol_columns_free(s->cols);
+  free(s->cin);
+  free(s->colp0);
+  free(s->colpn);
+  free(s->screen);
   free(s->lo);
   free(s->hi);
   free(s->wlo);
@@ -186,10 +196,7 @@ ro_status fv_create(fv_solver **out, const ro_case *c, const terrain *t, const r
   }
 
   double cv = c->consolidation.cv;
-  if (c->consolidation.model == CONSOL_FD)
-    return ro_error(RO_EUNSUPPORTED, "[consolidation] model = fd: the finite-difference columns are not "
-                    "carried by the finite-volume solver of this version; use model = cosine or none");
-  if (c->consolidation.model == CONSOL_COSINE && !(cv > 0.0)) {
+  if (c->consolidation.model != CONSOL_NONE && !(cv > 0.0)) {
     /* c_v = k_v k_w (seed 001 Eq. 7) with the permeability of the drag law at the release porosity */
     if (c->drag.law == DRAG_NONE)
       return ro_error(RO_EINPUT, "[consolidation] cv = 0 asks for c_v = k_v k_w, but [drag] law = none "
@@ -288,7 +295,7 @@ ro_status fv_create(fv_solver **out, const ro_case *c, const terrain *t, const r
         s->h[0][p] = d;
       }
       s->hp[p] = s->h[0][p] * r->pore_pressure;
-      if (s->consol.model == CONSOL_COSINE) {
+      if (s->consol.model != CONSOL_NONE) {
         /* carried as the basal excess pressure: P times the submerged weight of the column */
         const double n = s->nph == 2 ? (d > 0.0 ? s->h[1][p] / d : 0.0) : s->n0;
         const double ct = s->cth[p];
@@ -326,6 +333,33 @@ ro_status fv_create(fv_solver **out, const ro_case *c, const terrain *t, const r
     memcpy(s->bed.z, t->z, (size_t)nc * sizeof(double));
     memcpy(s->bed.kind, t->kind, (size_t)nc);
     memcpy(s->erodible, t->erodible, (size_t)nc * sizeof(double));
+  }
+  if (t->screen) {
+    s->screen = malloc((size_t)nc);
+    if (!s->screen) goto fail_mem;
+    memcpy(s->screen, t->screen, (size_t)nc);
+  }
+  if (s->consol.model == CONSOL_FD) {
+    s->nz = c->consolidation.nz;
+    st = consol_columns_alloc(&s->cols, nc, s->nz, c->consolidation.integrator, c->consolidation.rtol,
+                              c->consolidation.atol);
+    if (st != RO_OK) {
+      fv__free_all(s);
+      return st;
+    }
+    s->cin = calloc((size_t)nc, sizeof *s->cin);
+    s->colp0 = calloc((size_t)(nc * s->nz), sizeof(double));
+    s->colpn = calloc((size_t)(nc * s->nz), sizeof(double));
+    if (!s->cin || !s->colp0 || !s->colpn) goto fail_mem;
+    /* initial profiles: the basal value times the first mode cos(pi zeta / 2) (seed 001 Eq. 19) */
+    for (ptrdiff_t j = 0; j < s->ny; ++j)
+      for (ptrdiff_t i = 0; i < s->nx; ++i) {
+        const ptrdiff_t p = fv__P(s, i, j), k = j * s->nx + i;
+        double *col = consol_column(s->cols, k);
+        const double pb = s->h[0][p] > 0.0 ? s->hp[p] / s->h[0][p] : 0.0;
+        for (ptrdiff_t q = 0; q < s->nz; ++q) col[q] = pb * cos(0.5 * M_PI * (double)q / (double)(s->nz - 1));
+        if (s->screen && s->screen[k]) col[0] = 0.0;
+      }
   }
   *out = s;
   return RO_OK;
@@ -794,7 +828,7 @@ static inline double fv__wsub(const fv_solver *s, ptrdiff_t p, double *Hn)
 static inline double fv__pratio(const fv_solver *s, ptrdiff_t p)
 {
   double r = s->hp[p] / s->h[0][p];
-  if (s->consol.model == CONSOL_COSINE) {
+  if (s->consol.model != CONSOL_NONE) {
     double Hn, w = fv__wsub(s, p, &Hn);
     r = w * Hn > 0.0 ? r / (w * Hn) : 0.0;
   }
@@ -821,7 +855,10 @@ static inline void fv__basal(const fv_solver *s, ptrdiff_t p, rheo_point *pt)
   pt->h = Hn;
   pt->rho = rho;
   pt->g_n = FV_G * cth;
-  pt->sigma_eff = rheo_sigma_eff(s->rho_s, s->rho_w, n, pt->g_n, Hn, fv__pratio(s, p));
+  if (s->screen && s->screen[(p / s->W - FV_HALO) * s->nx + (p % s->W - FV_HALO)])
+    pt->sigma_eff = rheo_sigma_eff_screen(s->rho_s, s->rho_w, n, pt->g_n, Hn); /* drained base */
+  else
+    pt->sigma_eff = rheo_sigma_eff(s->rho_s, s->rho_w, n, pt->g_n, Hn, fv__pratio(s, p));
 }
 
 /* The stiff sources of cell p, implicit over tau: drag between the phases and the basal stress on
@@ -970,6 +1007,8 @@ static inline int fv__locked(const fv_solver *s, ptrdiff_t a, ptrdiff_t b)
   return oka && okb;
 }
 
+static void fv__columns_transport(fv_solver *s, double dt, double alpha);
+
 /* One stage of the IMEX SSP-RK2 scheme on the active region (docs/numerics.md):
  *   U <- I_tau( alpha U0 + (1 - alpha) (U + dt L(U)) ),
  * L the explicit fluxes and bed terms, I_tau the implicit drag and basal stress over
@@ -1035,6 +1074,7 @@ static double fv__stage(fv_solver *s, double dt, double alpha)
     }
     s->row_sum[j] = clip;
   }
+  if (s->cols) fv__columns_transport(s, dt, alpha);
   /* the new state, then the implicit sources on it (they read the new depths) */
 #pragma omp parallel for schedule(static)
   for (ptrdiff_t j = 0; j < s->ny; ++j)
@@ -1134,37 +1174,114 @@ static void fv__erosion(fv_solver *s, double dt)
     }
 }
 
-/* Consolidation over dt by the single cosine mode (seed 001 Eqs. 15-25, src/common/consol): the
- * basal excess pressure of each cell decays at beta = c_v pi^2 / (4 h^2) with the source
- * rho'_d g_n Dh/Dt of the column's thickness change following the solid, Dh/Dt = -h div(u_s) (the
- * material derivative at constant porosity; div by central differences of the solid velocity). */
-static void fv__consolidation(fv_solver *s, double dt)
+/* Material rate of the thickness of the column of cell p following the solid at constant porosity:
+ * Dh/Dt = -h div(u_s), div by central differences of the phase-0 velocity (one-sided next to dry,
+ * wall or open cells). Returns div(u_s) (1/s). */
+static inline double fv__div_us(const fv_solver *s, ptrdiff_t p)
 {
   const ptrdiff_t W = s->W;
+  const double h0 = s->h[0][p];
+  double div = 0.0;
+  const ptrdiff_t nb[4] = {p - 1, p + 1, p - W, p + W};
+  const double dd[2] = {s->dx, s->dy};
+  for (int d = 0; d < 2; ++d) {
+    const ptrdiff_t m = nb[2 * d], q = nb[2 * d + 1];
+    const double *hq = d == 0 ? s->hu[0] : s->hv[0];
+    const double uc = hq[p] / h0;
+    const int okm = s->kind[m] == TERRAIN_INSIDE && s->h[0][m] > s->h_dry;
+    const int okq = s->kind[q] == TERRAIN_INSIDE && s->h[0][q] > s->h_dry;
+    const double um = okm ? hq[m] / s->h[0][m] : uc, uq = okq ? hq[q] / s->h[0][q] : uc;
+    const double span = (okm ? dd[d] : 0.0) + (okq ? dd[d] : 0.0);
+    if (span > 0.0) div += (uq - um) / span;
+  }
+  return div;
+}
+
+/* Consolidation over dt (src/common/consol): the basal excess pressure dp_b of each wet cell with
+ * the source rho'_d g_n Dh/Dt of the column's thickness change following the solid.
+ *  - cosine (seed 001 Eqs. 15-25): closed form with beta = c_v pi^2 / (4 h^2);
+ *  - fd (seed 001 Eq. 26): the cell's column (carried with the solid between source steps) by
+ *    consol_columns_advance, drained base on screens; dp_b is the column's basal value. */
+static ro_status fv__consolidation(fv_solver *s, double dt)
+{
+  const int fd = s->consol.model == CONSOL_FD;
+#pragma omp parallel for schedule(static)
+  for (ptrdiff_t j = 0; j < s->ny; ++j)
+    for (ptrdiff_t i = 0; i < s->nx; ++i) {
+      const ptrdiff_t p = fv__P(s, i, j), k = j * s->nx + i;
+      const double h0 = s->h[0][p];
+      const int wet = s->kind[p] == TERRAIN_INSIDE && h0 > s->h_dry && i >= s->lo[j] && i <= s->hi[j];
+      if (fd) s->cin[k].active = wet;
+      if (!wet) continue;
+      double Hn;
+      const double w = fv__wsub(s, p, &Hn);
+      const double dhdt = -Hn * fv__div_us(s, p);
+      if (fd) {
+        const double n = s->nph == 2 ? s->h[1][p] / (h0 + s->h[1][p]) : s->n0;
+        s->cin[k] = (consol_input){.h = Hn, .dhdt = dhdt, .dndt = 0.0, .rho_g = w,
+                                   .em = s->consol.e_m / (1.0 - n), .cv = 0.0,
+                                   .drained_base = s->screen ? s->screen[k] : 0, .active = 1};
+      } else {
+        const double dp = s->hp[p] / h0;
+        s->hp[p] = h0 * consol_cosine_step(dp, consol_beta(s->cv, Hn), w * dhdt, dt);
+      }
+    }
+  if (!fd) return RO_OK;
+  ro_status st = consol_columns_advance(s->cols, s->cin, s->cv, dt, NULL);
+  if (st != RO_OK) return st;
 #pragma omp parallel for schedule(static)
   for (ptrdiff_t j = 0; j < s->ny; ++j)
     for (ptrdiff_t i = s->lo[j]; i <= s->hi[j]; ++i) {
-      const ptrdiff_t p = fv__P(s, i, j);
-      const double h0 = s->h[0][p];
-      if (s->kind[p] != TERRAIN_INSIDE || h0 <= s->h_dry) continue;
-      double div = 0.0;
-      const ptrdiff_t nb[4] = {p - 1, p + 1, p - W, p + W};
-      const double dd[2] = {s->dx, s->dy};
-      for (int d = 0; d < 2; ++d) {
-        const ptrdiff_t m = nb[2 * d], q = nb[2 * d + 1];
-        const double *hq = d == 0 ? s->hu[0] : s->hv[0];
-        const double uc = hq[p] / h0;
-        const int okm = s->kind[m] == TERRAIN_INSIDE && s->h[0][m] > s->h_dry;
-        const int okq = s->kind[q] == TERRAIN_INSIDE && s->h[0][q] > s->h_dry;
-        const double um = okm ? hq[m] / s->h[0][m] : uc, uq = okq ? hq[q] / s->h[0][q] : uc;
-        const double span = (okm ? dd[d] : 0.0) + (okq ? dd[d] : 0.0);
-        if (span > 0.0) div += (uq - um) / span;
+      const ptrdiff_t p = fv__P(s, i, j), k = j * s->nx + i;
+      if (s->cin[k].active) s->hp[p] = s->h[0][p] * consol_column(s->cols, k)[0];
+    }
+  return RO_OK;
+}
+
+/* fd model: carry the columns with the phase-0 mass fluxes of the stage (first-order upwind, each
+ * column value a quantity of the solid like h0 dp_b), into colpn, then into the column set:
+ *   h0' p' = alpha h0(U0) p(U0) + (1 - alpha) (h0 p + dt (fluxes)). Locked faces carry nothing. */
+static void fv__columns_transport(fv_solver *s, double dt, double alpha)
+{
+  const ptrdiff_t W = s->W, nx = s->nx, nz = s->nz;
+  const double beta = 1.0 - alpha, idx = 1.0 / s->dx, idy = 1.0 / s->dy;
+  const int lock = s->has_yield;
+#pragma omp parallel for schedule(static)
+  for (ptrdiff_t j = 0; j < s->ny; ++j)
+    for (ptrdiff_t i = s->lo[j]; i <= s->hi[j]; ++i) {
+      const ptrdiff_t p = fv__P(s, i, j), k = j * nx + i;
+      double *out = s->colpn + k * nz;
+      const double *own = consol_column_const(s->cols, k);
+      const double hn = s->nh[0][p];
+      if (s->kind[p] != TERRAIN_INSIDE || hn <= s->h_dry) {
+        for (ptrdiff_t q = 0; q < nz; ++q) out[q] = own[q];
+        continue;
       }
-      double Hn;
-      const double w = fv__wsub(s, p, &Hn);
-      const double dp = s->hp[p] / h0;
-      const double dp_new = consol_cosine_step(dp, consol_beta(s->cv, Hn), -w * Hn * div, dt);
-      s->hp[p] = h0 * dp_new;
+      /* faces: flux into the cell (+) and the cell the flow comes from */
+      const double F[4] = {s->fxh[0][p] * idx, -s->fxh[0][p + 1] * idx, s->fyh[0][p] * idy,
+                           -s->fyh[0][p + W] * idy};
+      const ptrdiff_t nbp[4] = {p - 1, p + 1, p - W, p + W}, nbk[4] = {k - 1, k + 1, k - nx, k + nx};
+      const double *src[4];
+      double f[4];
+      for (int e = 0; e < 4; ++e) {
+        const int locked = lock && (e == 0 ? fv__locked(s, p - 1, p) : e == 1 ? fv__locked(s, p, p + 1)
+                                   : e == 2 ? fv__locked(s, p - W, p) : fv__locked(s, p, p + W));
+        f[e] = locked ? 0.0 : F[e];
+        src[e] = f[e] > 0.0 && s->kind[nbp[e]] == TERRAIN_INSIDE ? consol_column_const(s->cols, nbk[e]) : own;
+      }
+      const double *old = s->colp0 + k * nz;
+      const double h00 = alpha > 0.0 ? s->h0[0][p] : 0.0, h0 = s->h[0][p];
+      for (ptrdiff_t q = 0; q < nz; ++q) {
+        double r = 0.0;
+        for (int e = 0; e < 4; ++e) r += f[e] * src[e][q];
+        out[q] = (alpha * h00 * old[q] + beta * (h0 * own[q] + dt * r)) / hn;
+      }
+    }
+#pragma omp parallel for schedule(static)
+  for (ptrdiff_t j = 0; j < s->ny; ++j)
+    for (ptrdiff_t i = s->lo[j]; i <= s->hi[j]; ++i) {
+      const ptrdiff_t k = j * nx + i;
+      memcpy(consol_column(s->cols, k), s->colpn + k * nz, (size_t)nz * sizeof(double));
     }
 }
 
@@ -1196,7 +1313,8 @@ ro_status fv_step(fv_solver *s, double dt_limit, double *dt_taken)
 
   /* erosion (and in one-phase runs the basal stress) by Strang splitting around the SSP-RK2 step */
   if (s->erodible) fv__erosion(s, 0.5 * dt);
-  if (s->consol.model == CONSOL_COSINE) fv__consolidation(s, 0.5 * dt);
+  ro_status cst = RO_OK;
+  if (s->consol.model != CONSOL_NONE && (cst = fv__consolidation(s, 0.5 * dt)) != RO_OK) return cst;
   if (nph == 1) fv__friction(s, 0.5 * dt, 0);
   double out[FV_NPH] = {0.0, 0.0}, clip;
   if (s->order >= 2) {
@@ -1206,6 +1324,11 @@ ro_status fv_step(fv_solver *s, double dt_limit, double *dt_taken)
       fv__copy_rows(s, s->hv0[a], s->hv[a]);
     }
     fv__copy_rows(s, s->hp0, s->hp);
+    if (s->cols)
+      for (ptrdiff_t j = 0; j < s->ny; ++j)
+        if (s->hi[j] >= s->lo[j])
+          memcpy(s->colp0 + (j * s->nx + s->lo[j]) * s->nz, consol_column(s->cols, j * s->nx + s->lo[j]),
+                 (size_t)((s->hi[j] - s->lo[j] + 1) * s->nz) * sizeof(double));
     double o1[FV_NPH] = {0.0, 0.0}, o2[FV_NPH] = {0.0, 0.0};
     fv__slopes(s);
     fv__cell_terms(s);
@@ -1223,7 +1346,7 @@ ro_status fv_step(fv_solver *s, double dt_limit, double *dt_taken)
     clip = fv__stage(s, dt, 0.0);
   }
   if (nph == 1) fv__friction(s, 0.5 * dt, 1);
-  if (s->consol.model == CONSOL_COSINE) fv__consolidation(s, 0.5 * dt);
+  if (s->consol.model != CONSOL_NONE && (cst = fv__consolidation(s, 0.5 * dt)) != RO_OK) return cst;
   if (s->erodible) fv__erosion(s, 0.5 * dt);
   for (int a = 0; a < nph; ++a) s->outflow[a] += out[a] * dt;
   s->clipped += clip * s->dx * s->dy;
@@ -1270,7 +1393,7 @@ void fv_frame(fv_solver *s, output_frame *fr)
        * weight of the column, (1 - n)(rho_s - rho_w) g cos(theta) h cos(theta) */
       double Hn;
       const double wsub = fv__wsub(s, p, &Hn);
-      s->out_p[k] = !w0 ? 0.0 : s->consol.model == CONSOL_COSINE ? s->hp[p] / h0 : fv__pratio(s, p) * wsub * Hn;
+      s->out_p[k] = !w0 ? 0.0 : s->consol.model != CONSOL_NONE ? s->hp[p] / h0 : fv__pratio(s, p) * wsub * Hn;
       if (!two) {
         s->out_u[k] = u0;
         s->out_v[k] = v0;
