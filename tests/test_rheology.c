@@ -231,6 +231,27 @@ static void t_implicit_update(void **state)
   assert_true(rheo_implicit_speed(&none, &s, 3.0, 10.0, 2000.0) == 3.0);
 }
 
+/* The frame of the solvers: the bed-tangent speed of a horizontal velocity, and the momentum factor. */
+static void t_horizontal_frame(void **state)
+{
+  (void)state;
+  const double th = 30 * DEG, tz = tan(th);
+  /* along the fall line of z = -x tan(theta): |v| = U / cos(theta); across it: |v| = V */
+  assert_close(rheo_bed_speed(3.0, 0.0, -tz, 0.0, 1), 3.0 / cos(th), 1e-14, 0.0);
+  assert_close(rheo_bed_speed(0.0, 3.0, -tz, 0.0, 1), 3.0, 1e-14, 0.0);
+  assert_close(rheo_bed_speed(3.0, 4.0, -tz, 0.0, 0), 5.0, 1e-15, 0.0);
+  /* Coulomb: the bed speed loses dt tan(phi) sigma' / (rho h) */
+  rheo_params p = law(RHEO_COULOMB);
+  p.tan_phi = 0.3;
+  const double h = 1.0, rho = 2000.0;
+  rheo_point s = {h, rho, rho * G * cos(th) * h, G * cos(th)};
+  const double U = 5.0, vs = U / cos(th), dt = 0.1;
+  double fac = rheo_horizontal_factor(&p, &s, U, 0.0, -tz, 0.0, 1, rho * h, dt);
+  assert_close(fac, (vs - dt * 0.3 * G * cos(th)) / vs, 1e-14, 0.0);
+  assert_true(rheo_horizontal_factor(&p, &s, 0.0, 0.0, -tz, 0.0, 1, rho * h, dt) == 1.0);
+  assert_true(rheo_horizontal_factor(&p, &s, 0.01, 0.0, -tz, 0.0, 1, rho * h, dt) == 0.0);
+}
+
 static void t_range_errors(void **state)
 {
   (void)state;
@@ -269,7 +290,7 @@ int main(void)
       cmocka_unit_test(t_manning_table2),     cmocka_unit_test(t_newtonian_film),
       cmocka_unit_test(t_bingham_three_yields), cmocka_unit_test(t_voellmy_terminal),
       cmocka_unit_test(t_drained_effective_friction), cmocka_unit_test(t_implicit_update),
-      cmocka_unit_test(t_range_errors),
+      cmocka_unit_test(t_horizontal_frame), cmocka_unit_test(t_range_errors),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

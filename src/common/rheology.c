@@ -29,6 +29,20 @@ double rheo_sigma_eff(double rho_s, double rho_w, double n, double g_n, double h
   return s > 0.0 ? s : 0.0;
 }
 
+double rheo_bed_speed(double U, double V, double zx, double zy, int project)
+{
+  double w = project ? U * zx + V * zy : 0.0;
+  return sqrt(U * U + V * V + w * w);
+}
+
+double rheo_horizontal_factor(const rheo_params *p, const rheo_point *s, double U, double V, double zx,
+                              double zy, int project, double m_area, double dt)
+{
+  double vs = rheo_bed_speed(U, V, zx, zy, project);
+  if (!(vs > 0.0)) return 1.0;
+  return rheo_implicit_speed(p, s, vs, dt, m_area) / vs;
+}
+
 double rheo_sigma_eff_screen(double rho_s, double rho_w, double n, double g_n, double h)
 {
   double s = ((1.0 - n) * rho_s + n * rho_w) * g_n * h;

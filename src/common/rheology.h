@@ -38,6 +38,18 @@ double rheo_tau_yield(const rheo_params *p, const rheo_point *s);
 double rheo_implicit_speed(const rheo_params *p, const rheo_point *s, double v_star, double dt,
                            double m_area);
 
+/* The frame of the solvers (vertical depth, horizontal velocity; docs/model.md): the bed-tangent speed
+ * of the horizontal velocity (U, V) on a bed of gradient (zx, zy), sqrt(U^2 + V^2 + (U zx + V zy)^2),
+ * or |(U, V)| when project = 0 (no slope correction). */
+double rheo_bed_speed(double U, double V, double zx, double zy, int project);
+
+/* The factor (0..1) by which the basal stress of the point s scales the horizontal momentum of a
+ * column over dt: its bed-tangent speed relaxed by rheo_implicit_speed, m_area being the mass per unit
+ * bed area (mass per horizontal area times cos(theta)). 1 for a column at rest. Both solvers call
+ * this, so the basal stress acts the same way in both. */
+double rheo_horizontal_factor(const rheo_params *p, const rheo_point *s, double U, double V, double zx,
+                              double zy, int project, double m_area, double dt);
+
 /* Effective normal stress at the base of a layer of slope-normal thickness h with relative basal
  * excess pore pressure p_rel, for the mixture of grains rho_s and fluid rho_w with porosity n
  * (seed 001 Eq. 5): sigma' = (1 - p_rel) (1 - n) (rho_s - rho_w) g_n h. rho_w = 0 is a dry

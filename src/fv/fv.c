@@ -805,12 +805,10 @@ static void fv__fluxes(fv_solver *s, double *out)
 
 /* ---------------------------------------------------------------- basal stress and drag */
 
-/* Bed-tangent speed |v| for the horizontal velocity (U, V) in cell p (U, V and their projection
- * on the bed gradient when the slope correction is on). */
+/* Bed-tangent speed |v| for the horizontal velocity (U, V) in cell p (rheology.h). */
 static inline double fv__bed_speed(const fv_solver *s, ptrdiff_t p, double U, double V)
 {
-  double w = s->slope_correction ? U * s->zx[p] + V * s->zy[p] : 0.0;
-  return sqrt(U * U + V * V + w * w);
+  return rheo_bed_speed(U, V, s->zx[p], s->zy[p], s->slope_correction);
 }
 
 /* Submerged unit weight of the column of cell p, (1 - n)(rho_s - rho_w) g cos(theta) (Pa/m of
@@ -904,18 +902,10 @@ static inline int fv__implicit(const fv_solver *s, ptrdiff_t p, double tau, doub
   if (force_rest) {
     fac = 0.0;
   } else if (s->rheo.law != RHEO_NONE) {
-    const double U = Px / M, V = Py / M, Uh = sqrt(U * U + V * V);
-    if (Uh > 0.0) {
-      double f = 1.0;
-      if (s->slope_correction) {
-        const double w = (U * s->zx[p] + V * s->zy[p]) / Uh;
-        f = sqrt(1.0 + w * w);
-      }
-      rheo_point pt;
-      fv__basal(s, p, &pt);
-      const double vs = f * Uh;
-      fac = rheo_implicit_speed(&s->rheo, &pt, vs, tau, M * s->cth[p]) / vs;
-    }
+    rheo_point pt;
+    fv__basal(s, p, &pt);
+    fac = rheo_horizontal_factor(&s->rheo, &pt, Px / M, Py / M, s->zx[p], s->zy[p], s->slope_correction,
+                                 M * s->cth[p], tau);
   }
   vsx = fac * Px / M;
   vsy = fac * Py / M;

@@ -200,33 +200,23 @@ static inline sph__bedpt sph__bed_at(const sph_solver *s, double x, double y)
   return b;
 }
 
-/* Bed-tangent speed for the horizontal velocity (U, V) on a bed of gradient (zx, zy) (as fv.c). */
+/* Bed-tangent speed for the horizontal velocity (U, V) on a bed of gradient (zx, zy) (rheology.h). */
 static inline double sph__bed_speed(const sph_solver *s, double zx, double zy, double U, double V)
 {
-  double w = s->slope_correction ? U * zx + V * zy : 0.0;
-  return sqrt(U * U + V * V + w * w);
+  return rheo_bed_speed(U, V, zx, zy, s->slope_correction);
 }
 
 /* Implicit basal stress over dt on the horizontal velocity (U, V) of a node of depth h with the
- * pore-pressure ratio p on a bed (zx, zy, cth): the factor (0..1) by which the velocity is scaled.
- * The same bed-tangent speed, normal stress and effective stress as fv__friction_factor. */
+ * pore-pressure ratio p on a bed (zx, zy, cth): the factor (0..1) by which the velocity is scaled,
+ * through rheo_horizontal_factor as in the FV solver. */
 static inline double sph__friction_factor(const sph_solver *s, double h, double zx, double zy,
                                           double cth, double p, double U, double V, double dt)
 {
   if (h <= s->h_dry) return 0.0;
-  double Uh = hypot(U, V);
-  if (Uh == 0.0) return 1.0;
-  double f = 1.0;
-  if (s->slope_correction) {
-    double w = (U * zx + V * zy) / Uh;
-    f = sqrt(1.0 + w * w);
-  }
   double hn = h * cth;
   rheo_point pt = {hn, s->rho, 0.0, SPH_G * cth};
   pt.sigma_eff = rheo_sigma_eff(s->rho_s, s->rho_w, s->n, pt.g_n, hn, p);
-  double vs = f * Uh;
-  double vn = rheo_implicit_speed(&s->rheo, &pt, vs, dt, s->rho * hn);
-  return vn / vs;
+  return rheo_horizontal_factor(&s->rheo, &pt, U, V, zx, zy, s->slope_correction, s->rho * hn, dt);
 }
 
 /* ---------------------------------------------------------------- accessors */
