@@ -1295,9 +1295,37 @@ static void t_docs(void **state)
   free(doc);
 }
 
+/* List values "a b c; d e f; ...": groups of exactly n numbers, empty groups skipped. */
+static void t_next_group(void **state)
+{
+  (void)state;
+  const char *s = " 1 2 3 ;; 4e0 -5 6.5; ";
+  double v[3];
+  char buf[64];
+  assert_int_equal(caseio_next_group(&s, 3, v, buf, sizeof buf), 1);
+  assert_close(v[0], 1, 0, 0);
+  assert_close(v[2], 3, 0, 0);
+  assert_int_equal(caseio_next_group(&s, 3, v, buf, sizeof buf), 1);
+  assert_close(v[0], 4, 0, 0);
+  assert_close(v[1], -5, 0, 0);
+  assert_close(v[2], 6.5, 0, 0);
+  assert_int_equal(caseio_next_group(&s, 3, v, buf, sizeof buf), 0);
+  const char *bad[] = {"1 2", "1 2 3 4", "1 x 3", "1 2 inf", "1 2 3x"};
+  for (size_t q = 0; q < sizeof bad / sizeof bad[0]; q++) {
+    const char *t = bad[q];
+    assert_int_equal(caseio_next_group(&t, 3, v, buf, sizeof buf), -1);
+    assert_string_equal(buf, bad[q]);
+  }
+  /* a number may not run into the next group */
+  const char *t = "1 2; 3";
+  assert_int_equal(caseio_next_group(&t, 3, v, buf, sizeof buf), -1);
+  assert_string_equal(buf, "1 2");
+}
+
 int main(void)
 {
   const struct CMUnitTest tests[] = {
+      cmocka_unit_test(t_next_group),
       cmocka_unit_test(t_defaults),        cmocka_unit_test(t_empty_case),
       cmocka_unit_test(t_full_case),       cmocka_unit_test(t_enum_names),
       cmocka_unit_test(t_booleans),        cmocka_unit_test(t_syntax_details),

@@ -1127,11 +1127,78 @@ ro_status caseio_load_string(ro_case *c, const char *text, const char *name)
   return finish_case(c);
 }
 
+char *caseio_read_text(const char *path, size_t *len, int *opened)
+{
+  FILE *f = fopen(path, "rb");
+  char *buf = NULL;
+  size_t n = 0, cap = 0;
+  if (opened) *opened = f != NULL;
+  if (!f) return NULL;
+  for (;;) {
+    if (cap - n < 4096) {
+      size_t ncap = cap ? 2 * cap : 8192;
+      char *nb = realloc(buf, ncap);
+      if (!nb) {
+        free(buf);
+        fclose(f);
+        errno = ENOMEM;
+        return NULL;
+      }
+      buf = nb;
+      cap = ncap;
+    }
+    size_t got = fread(buf + n, 1, cap - n - 1, f);
+    n += got;
+    if (got == 0) break;
+  }
+  if (ferror(f)) {
+    int err = errno ? errno : EIO;
+    free(buf);
+    fclose(f);
+    errno = err;
+    return NULL;
+  }
+  fclose(f);
+  buf[n] = '\0';
+  if (len) *len = n;
+  return buf;
+}
+
+int caseio_next_group(const char **cursor, int n, double *v, char *group, size_t group_size)
+{
+  const char *s = *cursor;
+  for (;;) {
+    while (*s == ' ' || *s == '\t' || *s == ';') ++s; /* empty groups */
+    if (!*s) {
+      *cursor = s;
+      return 0;
+    }
+    const char *end = strchr(s, ';');
+    if (!end) end = s + strlen(s);
+    size_t len = (size_t)(end - s);
+    if (group_size) {
+      size_t m = len < group_size - 1 ? len : group_size - 1;
+      memcpy(group, s, m);
+      group[m] = '\0';
+    }
+    *cursor = *end ? end + 1 : end;
+    const char *q = s;
+    int k = 0;
+    for (; k < n; ++k) {
+      char *e;
+      v[k] = strtod(q, &e);
+      if (e == q || e > end || !isfinite(v[k])) break;
+      q = e;
+    }
+    while (q < end && (*q == ' ' || *q == '\t')) ++q;
+    return k == n && q == end ? 1 : -1;
+  }
+}
+
 ro_status caseio_load_file(ro_case *c, const char *path)
 {
-  FILE *f;
   char *buf = NULL;
-  size_t len = 0, cap = 0;
+  size_t len = 0;
   const char *slash;
   ro_status s;
   if (!path || !*path) {
@@ -1150,34 +1217,11 @@ ro_status caseio_load_file(ro_case *c, const char *path)
   }
 
   errno = 0;
-  f = fopen(path, "rb");
-  if (!f) return ro_error(RO_EINPUT, "cannot open case file '%s': %s", path, strerror(errno));
-  for (;;) {
-    size_t got;
-    if (cap - len < 4096) {
-      size_t ncap = cap ? 2 * cap : 8192;
-      char *nb = realloc(buf, ncap);
-      if (!nb) {
-        free(buf);
-        fclose(f);
-        return ro_error(RO_ENOMEM, "%s: out of memory reading the case file", path);
-      }
-      buf = nb;
-      cap = ncap;
-    }
-    got = fread(buf + len, 1, cap - len - 1, f);
-    len += got;
-    if (got == 0) break;
-  }
-  if (ferror(f)) {
-    int err = errno;
-    free(buf);
-    fclose(f);
-    return ro_error(RO_EINPUT, "cannot read case file '%s': %s", path,
-                    strerror(err ? err : EIO));
-  }
-  fclose(f);
-  buf[len] = '\0';
+  int opened = 0;
+  buf = caseio_read_text(path, &len, &opened);
+  if (!buf)
+    return ro_error(errno == ENOMEM ? RO_ENOMEM : RO_EINPUT, "cannot %s case file '%s': %s",
+                    opened ? "read" : "open", path, strerror(errno ? errno : EIO));
   if (memchr(buf, '\0', len)) {
     free(buf);
     return ro_error(RO_EINPUT, "case file '%s' contains a NUL byte: not a text file", path);

@@ -34,6 +34,15 @@ void caseio_clean(ro_case *c);
 /* The embedded default case (a dam break on an inclined plane running out onto a flat). */
 extern const char caseio_default_case[];
 
+/* A whole file into a malloc'd, NUL-terminated buffer (its length in *len if len != NULL); NULL with
+ * errno set when it cannot be opened or read (*opened, if not NULL, says whether it opened). */
+char *caseio_read_text(const char *path, size_t *len, int *opened);
+
+/* Next group of exactly n numbers of a list value "a b c; d e f; ..." (groups separated by ';', empty
+ * groups skipped); *cursor advances past the group. Returns 1 with v[0..n-1] set, 0 at the end of
+ * the list, -1 when the group is not n finite numbers (its text, cut to fit, in group). */
+int caseio_next_group(const char **cursor, int n, double *v, char *group, size_t group_size);
+
 /* Resolve a path given in the case file relative to the case file's folder into out. */
 void caseio_resolve_path(const ro_case *c, const char *path, char *out, size_t n);
 

@@ -53,26 +53,11 @@ static ro_status fill_boxes(release *r, const ro_case *c, const ro_grid *g)
   if (!r->porosity_cell) return ro_error(RO_ENOMEM, "release porosity of %td cells: out of memory", n);
   for (ptrdiff_t k = 0; k < n; k++) r->porosity_cell[k] = c->release.porosity;
   const char *s = c->release.boxes;
-  int boxes = 0;
-  for (int box = 1; *s; ++box) {
-    const char *end = strchr(s, ';');
-    size_t len = end ? (size_t)(end - s) : strlen(s);
-    char buf[256];
-    if (len >= sizeof buf)
-      return ro_error(RO_EINPUT, "%s: [release] boxes: box %d is too long", c->path, box);
-    memcpy(buf, s, len);
-    buf[len] = '\0';
-    s += len + (end ? 1 : 0);
-    if (strspn(buf, " \t") == len) continue;
-    double v[6];
-    char *q = buf, *e;
-    int k = 0;
-    for (; k < 6; ++k) {
-      v[k] = strtod(q, &e);
-      if (e == q || !isfinite(v[k])) break;
-      q = e;
-    }
-    if (k < 6 || strspn(q, " \t") != strlen(q))
+  int boxes = 0, got;
+  double v[6];
+  char buf[256];
+  for (int box = 1; (got = caseio_next_group(&s, 6, v, buf, sizeof buf)) != 0; ++box) {
+    if (got < 0)
       return ro_error(RO_EINPUT, "%s: [release] boxes = %s: box %d '%s' needs six numbers x_min x_max y_min "
                       "y_max depth porosity (m, m, m, m, m, -)", c->path, c->release.boxes, box, buf);
     if (!(v[0] < v[1]) || !(v[2] < v[3]) || !(v[4] >= 0.0) || !(v[5] >= 0.0 && v[5] <= 0.99))

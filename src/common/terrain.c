@@ -52,33 +52,9 @@ static ro_status resolve_case_path(const ro_case *c, const char *path, char *out
 /* Whole text file into a malloc'd string with trailing white space removed; NULL if unreadable. */
 static char *read_text_file(const char *path)
 {
-  FILE *fp = fopen(path, "rb");
-  char *buf = NULL;
-  size_t len = 0, cap = 0;
-  if (!fp) return NULL;
-  for (;;) {
-    size_t got;
-    if (cap - len < 4096) {
-      size_t ncap = cap ? 2 * cap : 8192;
-      char *nb = realloc(buf, ncap);
-      if (!nb) {
-        free(buf);
-        fclose(fp);
-        return NULL;
-      }
-      buf = nb;
-      cap = ncap;
-    }
-    got = fread(buf + len, 1, cap - len - 1, fp);
-    len += got;
-    if (got == 0) break;
-  }
-  if (ferror(fp)) {
-    free(buf);
-    fclose(fp);
-    return NULL;
-  }
-  fclose(fp);
+  size_t len = 0;
+  char *buf = caseio_read_text(path, &len, NULL);
+  if (!buf) return NULL;
   while (len > 0 && isspace((unsigned char)buf[len - 1])) len--;
   buf[len] = '\0';
   if (len == 0) {
@@ -294,6 +270,22 @@ static ro_status build_analytic(terrain *t, const ro_case *c)
   return RO_OK;
 }
 
+/* Reverse the order of the rows of z and kind (rows stored north to south -> j up). */
+static void flip_rows(terrain *t)
+{
+  const ptrdiff_t nx = t->grid.nx, ny = t->grid.ny;
+  for (ptrdiff_t j = 0; j < ny / 2; j++) {
+    double *a = t->z + j * nx, *b = t->z + (ny - 1 - j) * nx;
+    unsigned char *ka = t->kind + j * nx, *kb = t->kind + (ny - 1 - j) * nx;
+    for (ptrdiff_t i = 0; i < nx; i++) {
+      const double tz = a[i];
+      const unsigned char tk = ka[i];
+      a[i] = b[i], b[i] = tz;
+      ka[i] = kb[i], kb[i] = tk;
+    }
+  }
+}
+
 /* A raster matches the terrain grid when sizes agree within this fraction of the cell size. */
 #define TERRAIN__GRID_RTOL 1e-6
 
@@ -358,25 +350,11 @@ static ro_status build_screens(terrain *t, const ro_case *c)
     terrain_clean(&m);
   }
   const char *s = p->rectangles;
-  for (int group = 1; *s; ++group) {
-    const char *end = strchr(s, ';');
-    size_t len = end ? (size_t)(end - s) : strlen(s);
-    char buf[256];
-    if (len >= sizeof buf)
-      return ro_error(RO_EINPUT, "%s: [screens] rectangles: rectangle %d is too long", c->path, group);
-    memcpy(buf, s, len);
-    buf[len] = '\0';
-    s += len + (end ? 1 : 0);
-    if (strspn(buf, " \t") == len) continue; /* empty group, e.g. a trailing ';' */
-    double v[4];
-    char *q = buf, *e;
-    int k = 0;
-    for (; k < 4; ++k) {
-      v[k] = strtod(q, &e);
-      if (e == q || !isfinite(v[k])) break;
-      q = e;
-    }
-    if (k < 4 || strspn(q, " \t") != strlen(q))
+  double v[4];
+  char buf[256];
+  int r;
+  for (int group = 1; (r = caseio_next_group(&s, 4, v, buf, sizeof buf)) != 0; ++group) {
+    if (r < 0)
       return ro_error(RO_EINPUT, "%s: [screens] rectangles = %s: rectangle %d '%s' needs four numbers "
                       "x_min x_max y_min y_max (m)", c->path, p->rectangles, group, buf);
     if (!(v[0] < v[1]) || !(v[2] < v[3]))
@@ -989,16 +967,7 @@ static ro_status nc_read_dem(terrain *t, int ncid, const char *path, const char 
     }
   }
   if (dyv < 0.0) { /* north-to-south rows -> j up */
-    for (ptrdiff_t j = 0; j < g.ny / 2; j++) {
-      double *a = t->z + j * g.nx, *b = t->z + (g.ny - 1 - j) * g.nx;
-      unsigned char *ka = t->kind + j * g.nx, *kb = t->kind + (g.ny - 1 - j) * g.nx;
-      for (ptrdiff_t i = 0; i < g.nx; i++) {
-        const double tz = a[i];
-        const unsigned char tk = ka[i];
-        a[i] = b[i], b[i] = tz;
-        ka[i] = kb[i], kb[i] = tk;
-      }
-    }
+    flip_rows(t);
   }
   t->crs_wkt = nc_crs(ncid, varid, path);
 done:
@@ -1084,16 +1053,7 @@ static ro_status gdal_read_dem(terrain *t, GDALDatasetH ds, const char *path)
     }
   }
   if (gt[5] < 0.0) { /* first row is the northernmost: flip into j-up storage */
-    for (ptrdiff_t j = 0; j < g.ny / 2; j++) {
-      double *a = t->z + j * g.nx, *b = t->z + (g.ny - 1 - j) * g.nx;
-      unsigned char *ka = t->kind + j * g.nx, *kb = t->kind + (g.ny - 1 - j) * g.nx;
-      for (ptrdiff_t i = 0; i < g.nx; i++) {
-        const double tz = a[i];
-        const unsigned char tk = ka[i];
-        a[i] = b[i], b[i] = tz;
-        ka[i] = kb[i], kb[i] = tk;
-      }
-    }
+    flip_rows(t);
   }
   wkt = GDALGetProjectionRef(ds);
   if (wkt && wkt[0]) {
