@@ -21,6 +21,7 @@ src_librunout_la_SOURCES = \
 	src/common/drag.c src/common/drag.h \
 	src/common/consol.c src/common/consol.h \
 	src/common/erosion.c src/common/erosion.h \
+	src/common/stiff.c src/common/stiff.h \
 	src/common/version.c src/common/version.h \
 	src/fv/fv.c src/fv/fv.h \
 	src/sph/sph.c src/sph/sph.h \

@@ -12,6 +12,7 @@
 #include <gsl/gsl_rng.h>
 
 #include "drag.h"
+#include "stiff.h"
 
 #define G 9.81
 #define RHO_S 2650.0
@@ -339,6 +340,55 @@ static void t_range_errors(void **state)
   assert_string_equal(drag_form_name(DRAG_FORM_SEED000), "seed000");
 }
 
+/* stiff_solve (the coupled drag + basal-stress point solve of both solvers) against backward Euler
+ * written out by hand: without basal stress the relative velocity shrinks by 1 / (1 + tau a' (1/m_s +
+ * 1/m_w)) at constant mixture momentum; a held solid leaves the water m_w v_w* / (m_w + tau a'); a
+ * Coulomb column alone loses tau tan(phi) sigma' / m_s of its speed and stops without reversing;
+ * infinite drag moves the phases together. */
+static void t_stiff(void **state)
+{
+  (void)state;
+  rheo_params none = {0}, coul = {0};
+  none.law = RHEO_NONE;
+  coul.law = RHEO_COULOMB;
+  coul.tan_phi = tan(30.0 * M_PI / 180.0);
+  const stiff_point c = {.m_s = 2650.0, .m_w = 800.0, .c_h = 3.0e4, .cth = 1.0, .project = 1};
+  const double tau = 0.01;
+  double vs[2] = {1.0, -0.5}, vw[2] = {3.0, 0.25};
+  const double px = c.m_s * vs[0] + c.m_w * vw[0], py = c.m_s * vs[1] + c.m_w * vw[1];
+  const double shrink = 1.0 / (1.0 + tau * c.c_h * (1.0 / c.m_s + 1.0 / c.m_w));
+  const double wx = (vw[0] - vs[0]) * shrink, wy = (vw[1] - vs[1]) * shrink;
+  assert_int_equal(stiff_solve(&none, NULL, &c, tau, vs, vw, 0), 0);
+  assert_close(c.m_s * vs[0] + c.m_w * vw[0], px, 1e-14, 0.0);
+  assert_close(c.m_s * vs[1] + c.m_w * vw[1], py, 1e-14, 0.0);
+  assert_close(vw[0] - vs[0], wx, 1e-13, 0.0);
+  assert_close(vw[1] - vs[1], wy, 1e-13, 0.0);
+
+  double hs[2] = {1.0, 2.0}, hw[2] = {-2.0, 4.0};
+  assert_int_equal(stiff_solve(&coul, NULL, &c, tau, hs, hw, 1), 1);
+  assert_true(hs[0] == 0.0 && hs[1] == 0.0);
+  assert_close(hw[0], c.m_w * -2.0 / (c.m_w + tau * c.c_h), 1e-14, 0.0);
+  assert_close(hw[1], c.m_w * 4.0 / (c.m_w + tau * c.c_h), 1e-14, 0.0);
+
+  const stiff_point one = {.m_s = 2000.0 * 2.0, .cth = 1.0, .project = 1};
+  const rheo_point b = {.h = 2.0, .rho = 2000.0, .sigma_eff = 2000.0 * 9.81 * 2.0, .g_n = 9.81};
+  double v1[2] = {3.0, 4.0}, none_w[2] = {0.0, 0.0};
+  const double dec = tau * coul.tan_phi * b.sigma_eff / one.m_s; /* speed lost, m/s */
+  assert_int_equal(stiff_solve(&coul, &b, &one, tau, v1, none_w, 0), 0);
+  assert_close(hypot(v1[0], v1[1]), 5.0 - dec, 1e-13, 0.0);
+  assert_close(v1[1] / v1[0], 4.0 / 3.0, 1e-14, 0.0); /* against the velocity, not turning it */
+  double v2[2] = {0.5 * dec, 0.0};
+  assert_int_equal(stiff_solve(&coul, &b, &one, tau, v2, none_w, 0), 1);
+  assert_true(v2[0] == 0.0 && v2[1] == 0.0);
+
+  stiff_point inf = c;
+  inf.c_h = INFINITY;
+  double is[2] = {1.0, 0.0}, iw[2] = {3.0, 0.0};
+  stiff_solve(&none, NULL, &inf, tau, is, iw, 0);
+  assert_close(is[0], (c.m_s * 1.0 + c.m_w * 3.0) / (c.m_s + c.m_w), 1e-14, 0.0);
+  assert_true(iw[0] == is[0] && isfinite(iw[0]));
+}
+
 int main(void)
 {
   const struct CMUnitTest tests[] = {
@@ -346,7 +396,7 @@ int main(void)
       cmocka_unit_test(t_anderson_seed000),  cmocka_unit_test(t_relax_exact),
       cmocka_unit_test(t_relax_ode),         cmocka_unit_test(t_random_invariants),
       cmocka_unit_test(t_small_step),        cmocka_unit_test(t_degenerate),
-      cmocka_unit_test(t_huge_rate),         cmocka_unit_test(t_range_errors),
+      cmocka_unit_test(t_huge_rate),         cmocka_unit_test(t_range_errors),    cmocka_unit_test(t_stiff),
   };
 #if defined(__GLIBC__) && defined(FE_INVALID)
   feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);

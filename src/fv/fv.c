@@ -19,6 +19,7 @@
 #include "drag.h"
 #include "erosion.h"
 #include "rheology.h"
+#include "stiff.h"
 
 #define FV_G 9.81
 #define FV_HALO 2
@@ -859,20 +860,9 @@ static inline void fv__basal(const fv_solver *s, ptrdiff_t p, rheo_point *pt)
     pt->sigma_eff = rheo_sigma_eff(s->rho_s, s->rho_w, n, pt->g_n, Hn, fv__pratio(s, p));
 }
 
-/* The stiff sources of cell p, implicit over tau: drag between the phases and the basal stress on
- * phase 0, on the momenta (q0x, q0y) and, in two-phase runs, (q1x, q1y), in place.
- *
- * The backward-Euler system
- *   m_s (v_s - v_s*) = tau [a' (v_w - v_s) - T(v_s)],   m_w (v_w - v_w*) = -tau a' (v_w - v_s)
- * (a' = C h, T the basal stress of rheology.c) reduces to the solid carrying the part
- * mu = a m_w / (m_w + a), a = tau a', of the water: it moves with momentum P = m_s v_s* + mu v_w* and
- * mass M = m_s + mu under the basal stress (rheo_implicit_speed over tau, so it stops and never
- * reverses), and the water follows, v_w = (m_w v_w* + a v_s) / (m_w + a). Without basal stress the
- * mixture momentum is kept exactly. Backward Euler (not the exact free relaxation of drag_relax) is
- * what gives the right forced equilibrium inside a stage: with strong drag the water's velocity
- * relative to a solid held at rest is the Darcy seepage velocity. force_rest: the solid is held
- * (static lock).
- * Returns 1 if phase 0 ends at rest. */
+/* The stiff sources of cell p, implicit over tau (stiff_solve of src/common/stiff.c): drag between the
+ * phases and the basal stress on phase 0, on the momenta (q0x, q0y) and, in two-phase runs,
+ * (q1x, q1y), in place. force_rest: the solid is held (static lock). Returns 1 if phase 0 ends at rest. */
 static inline int fv__implicit(const fv_solver *s, ptrdiff_t p, double tau, double *q0x, double *q0y,
                                double *q1x, double *q1y, int force_rest)
 {
@@ -883,41 +873,33 @@ static inline int fv__implicit(const fv_solver *s, ptrdiff_t p, double tau, doub
     *q0x = *q0y = 0.0;
     return 1;
   }
-  const double ms = s->rho_ph[0] * h0;
-  double vsx = *q0x / h0, vsy = *q0y / h0, vwx = 0.0, vwy = 0.0, mw = 0.0, a = 0.0, mu = 0.0;
   const int water = two && h1 > s->h_dry;
+  stiff_point c = {.m_s = s->rho_ph[0] * h0, .zx = s->zx[p], .zy = s->zy[p], .cth = s->cth[p],
+                   .project = s->slope_correction};
+  double vs[2] = {*q0x / h0, *q0y / h0}, vw[2] = {0.0, 0.0};
   if (water) {
-    vwx = *q1x / h1;
-    vwy = *q1y / h1;
-    mw = s->rho_w * h1;
+    vw[0] = *q1x / h1;
+    vw[1] = *q1y / h1;
+    c.m_w = s->rho_w * h1;
     if (s->drag.law != DRAG_NONE) {
       const double H = h0 + h1;
-      a = tau * drag_coefficient(&s->drag, s->rho_s, s->rho_w, h1 / H) * H;
-      mu = a * mw / (mw + a);
+      c.c_h = drag_coefficient(&s->drag, s->rho_s, s->rho_w, h1 / H) * H;
     }
   }
-  const double M = ms + mu;
-  double Px = ms * vsx + mu * vwx, Py = ms * vsy + mu * vwy;
-  double fac = 1.0;
-  if (force_rest) {
-    fac = 0.0;
-  } else if (s->rheo.law != RHEO_NONE) {
-    rheo_point pt;
+  rheo_point pt;
+  const rheo_point *b = NULL;
+  if (!force_rest && s->rheo.law != RHEO_NONE) {
     fv__basal(s, p, &pt);
-    fac = rheo_horizontal_factor(&s->rheo, &pt, Px / M, Py / M, s->zx[p], s->zy[p], s->slope_correction,
-                                 M * s->cth[p], tau);
+    b = &pt;
   }
-  vsx = fac * Px / M;
-  vsy = fac * Py / M;
-  *q0x = h0 * vsx;
-  *q0y = h0 * vsy;
+  const int stopped = stiff_solve(&s->rheo, b, &c, tau, vs, vw, force_rest);
+  *q0x = h0 * vs[0];
+  *q0y = h0 * vs[1];
   if (water) {
-    vwx = (mw * vwx + a * vsx) / (mw + a);
-    vwy = (mw * vwy + a * vsy) / (mw + a);
-    *q1x = h1 * vwx;
-    *q1y = h1 * vwy;
+    *q1x = h1 * vw[0];
+    *q1y = h1 * vw[1];
   }
-  return fac == 0.0;
+  return stopped;
 }
 
 /* One phase: basal stress over dt/2 at both ends of the step (Strang splitting), exact or implicit
