@@ -89,22 +89,29 @@ benchmarks_sph_throughput_sph_throughput_LDADD = src/librunout.la $(RO_LIBS)
 
 BENCH_OUT = benchmarks-out
 
+# every benchmark's run.py through benchmarks/run_all.py (summary table, numbers for the paper), then
+# the throughput programs with the build flags
 benchmarks: $(EXTRA_PROGRAMS) runout$(EXEEXT)
-	$(PYTHON3) $(srcdir)/benchmarks/verification/run.py --runout ./runout$(EXEEXT) --out $(BENCH_OUT)/verification
-	RUNOUT=./runout$(EXEEXT) sh $(srcdir)/benchmarks/seed000/run.sh $(BENCH_OUT)/seed000
+	$(PYTHON3) $(srcdir)/benchmarks/run_all.py --runout ./runout$(EXEEXT) --build . --out $(BENCH_OUT)
 	@echo "FV throughput (CFLAGS: $(CFLAGS) $(OPENMP_CFLAGS)):"
 	@for t in 1 2; do ./benchmarks/fv-throughput/fv_throughput --threads $$t || exit 1; done
 	@echo "SPH throughput (CFLAGS: $(CFLAGS) $(OPENMP_CFLAGS)):"; for t in 1 2; do ./benchmarks/sph-throughput/sph_throughput --threads $$t || exit 1; done
 
-# the reduced set for CI: verification at fewer resolutions (a few seconds)
-benchmarks-quick: runout$(EXEEXT)
-	$(PYTHON3) $(srcdir)/benchmarks/verification/run.py --quick --runout ./runout$(EXEEXT) --out $(BENCH_OUT)/verification
+# the reduced set for CI (under 5 minutes)
+benchmarks-quick: $(EXTRA_PROGRAMS) runout$(EXEEXT)
+	$(PYTHON3) $(srcdir)/benchmarks/run_all.py --quick --runout ./runout$(EXEEXT) --build . --out $(BENCH_OUT)
 .PHONY: benchmarks benchmarks-quick
 AM_TESTS_ENVIRONMENT = RUNOUT='$(abs_top_builddir)/runout$(EXEEXT)'; export RUNOUT; \
 	RO_TEST_DATA='$(abs_top_srcdir)/tests/data'; export RO_TEST_DATA; OMP_NUM_THREADS=2; export OMP_NUM_THREADS;
 
-EXTRA_DIST = tests/test_cli.sh tests/data docs benchmarks/seed000 benchmarks/verification/run.py benchmarks/verification/README.md scripts/install-deps scripts/runout-plot.in .ci/run README.md
+EXTRA_DIST = tests/test_cli.sh tests/data docs benchmarks/bench.py benchmarks/run_all.py benchmarks/fieldcases.am benchmarks/consolidation/local.am paper/paper.am benchmarks/seed000 \
+	benchmarks/verification/run.py benchmarks/verification/README.md scripts/install-deps scripts/runout-plot.in .ci/run README.md
 CLEANFILES = tests/*.nc tests/*.csv $(EXTRA_PROGRAMS)
 
 clean-local:
 	-rm -rf $(BENCH_OUT)
+
+# benchmarks and the paper that bring their own rules
+include $(srcdir)/benchmarks/consolidation/local.am
+include $(srcdir)/benchmarks/fieldcases.am
+include $(srcdir)/paper/paper.am

@@ -11,6 +11,9 @@ import argparse, csv, math, os, subprocess, sys, time
 
 import numpy as np
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+import bench  # noqa: E402
+
 G = 9.81
 X0, HL, HR_STOKER, T = 5.0, 0.005, 0.001, 6.0
 
@@ -90,6 +93,7 @@ def main():
     ap.add_argument("--quick", action="store_true", help="fewer resolutions, FV and SPH")
     ap.add_argument("--runout", default=os.environ.get("RUNOUT", os.path.join(here, "..", "..", "runout")))
     ap.add_argument("--out", default="out/verification")
+    ap.add_argument("--build", default=".", help="unused (programs come from --runout)")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     res = {"fv": [100, 200, 400] if a.quick else [100, 200, 400, 800],
@@ -141,16 +145,24 @@ def main():
             fig.savefig(os.path.join(a.out, "convergence." + ext), dpi=130)
     except ImportError as e:
         print("run.py: no figures (%s)" % e, file=sys.stderr)
-    print("%-22s %-40s %-9s %-6s %-12s %s" % ("benchmark", "metric", "reference", "solver", "value", "order"))
-    ok = True
+    by = {}
     for kind, metric, ref, solver, v, p in summary:
-        print("%-22s %-40s %-9s %-6s %-12.4g %s" % (kind, metric, ref, solver, v, "" if p is None else "%.2f" % p))
-        if kind == "ritter" and solver == "fv":
-            ok &= v < 2e-5 and p > 0.8
-        if kind.startswith("lake"):
-            ok &= v < 1e-12
-    print("verification:", "pass" if ok else "FAIL")
-    return 0 if ok else 1
+        by.setdefault(kind, {})[solver] = (v, p)
+    out_rows = []
+    for kind in ("ritter", "stoker"):
+        fv, sph = by[kind].get("fv"), by[kind].get("sph")
+        tol = "L1 < 2e-5 m, order > 0.8" if kind == "ritter" else "L1 < 2e-5 m, order > 0.8 (FV)"
+        ok = fv[0] < 2e-5 and fv[1] > 0.8
+        out_rows.append(bench.row("verification", kind + "_l1", "%s: L1 depth error at nx = 200 (m)" % kind,
+                                  "exact", fv[0], sph[0] if sph else None, tol, ok))
+        out_rows.append(bench.row("verification", kind + "_order", "%s: observed order of the L1 error" % kind,
+                                  "1 (front)", fv[1], sph[1] if sph else None, "", None))
+    for level in (0.5, 0.1):
+        v = by["lake at rest %g m" % level]["fv"][0]
+        out_rows.append(bench.row("verification", "lake_%s" % str(level).replace(".", ""),
+                                  "lake at rest (level %g m): max speed after 20 s (m/s)" % level, 0.0, v, None,
+                                  "< 1e-12 m/s", v < 1e-12))
+    return bench.write_summary(a.out, out_rows)
 
 
 if __name__ == "__main__":
