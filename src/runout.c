@@ -119,6 +119,11 @@ int main(int argc, char **argv)
   if (threads == 0 && c.solver.threads > 0) omp_set_num_threads((int)c.solver.threads);
 #endif
   if (cmd && !strcmp(cmd, "check")) {
+    st = run_check_supported(&c); /* what run would refuse, check refuses */
+    if (st != RO_OK) {
+      caseio_clean(&c);
+      return fail(st);
+    }
     caseio_print(&c, stdout);
     caseio_clean(&c);
     return 0;

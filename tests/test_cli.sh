@@ -77,6 +77,8 @@ expect 2 "missing case file" -- "$RUNOUT" run "$tmp/nonexistent.ini"
 
 printf '[screens]\nrectangles = 10 20 5 15\n' | cat "$tmp/good.ini" - >"$tmp/fd.ini"
 expect 2 "screens without fd columns" -- "$RUNOUT" run "$tmp/fd.ini" -o "$tmp/fd.nc"
+expect 2 "check refuses what run refuses" -- "$RUNOUT" check "$tmp/fd.ini"
+contains "$tmp/err" "screens" "check names the unsupported feature"
 n=$((n + 1)); if [ -e "$tmp/fd.nc" ]; then echo "FAIL: unsupported case wrote a file"; fails=$((fails + 1)); else echo "ok: unsupported case writes nothing"; fi
 
 expect 0 "a small run" -- "$RUNOUT" -q --threads 2 run "$tmp/good.ini" -o "$tmp/good.nc"

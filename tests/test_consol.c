@@ -622,6 +622,21 @@ static void t_errors(void **state)
   consol_columns_free(NULL);
 }
 
+/* The liquefaction cap against the bound written out: values above rho'_d g h (1 - zeta) come down
+ * to it, the others are untouched, the count is right. */
+static void t_liquefaction_cap(void **state)
+{
+  (void)state;
+  double p[5] = {1.2e4, 0.5e4, 0.9e4, 0.1e4, 3.0};
+  const double w = 1.0e4; /* rho'_d g h (Pa); bounds 1e4, 7.5e3, 5e3, 2.5e3, 0 */
+  assert_int_equal(consol_liquefaction_cap(p, 5, w), 3);
+  assert_close(p[0], 1.0e4, 0.0, 0.0);
+  assert_close(p[1], 0.5e4, 0.0, 0.0);
+  assert_close(p[2], 0.5e4, 1e-15, 0.0);
+  assert_close(p[3], 0.1e4, 0.0, 0.0);
+  assert_close(p[4], 0.0, 0.0, 1e-12);
+}
+
 int main(void)
 {
   feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
@@ -632,6 +647,7 @@ int main(void)
       cmocka_unit_test(t_drained_base),      cmocka_unit_test(t_sources_undrained),
       cmocka_unit_test(t_moving_column),     cmocka_unit_test(t_thin_column),
       cmocka_unit_test(t_many_columns),      cmocka_unit_test(t_errors),
+      cmocka_unit_test(t_liquefaction_cap),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

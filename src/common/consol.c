@@ -89,6 +89,20 @@ double consol_source(double rho_g, double dhdt, double em, double dndt, double z
   return rho_g * dhdt * (1.0 - zeta) - em * dndt;
 }
 
+ptrdiff_t consol_liquefaction_cap(double *p, ptrdiff_t nz, double rho_g_h)
+{
+  ptrdiff_t n = 0;
+  const double dz = nz > 1 ? 1.0 / (double)(nz - 1) : 1.0;
+  for (ptrdiff_t k = 0; k < nz; ++k) {
+    const double cap = rho_g_h * (1.0 - (double)k * dz);
+    if (p[k] > cap) {
+      p[k] = cap;
+      ++n;
+    }
+  }
+  return n;
+}
+
 /* ---------------------------------------------------------------- columns ------------------- */
 
 static void consol__free_cvode(consol_columns *c)
