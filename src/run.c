@@ -27,28 +27,17 @@ static void run__on_signal(int sig)
 
 ro_status run_check_supported(const ro_case *c)
 {
-  const int sph = c->solver.method == SOLVER_SPH;
-  if (c->solver.phases == 2 && sph)
-    return ro_error(RO_EUNSUPPORTED, "%s: [solver] phases = 2 with method = sph: the SPH solver of this "
-                    "version is one-phase; use method = fv for two phases", c->path);
+  /* both solvers support the same physics (docs/sph.md); what is refused is refused for both */
   if (c->solver.phases == 1 && c->drag.law != DRAG_NONE)
     return ro_error(RO_EINPUT, "%s: [drag] law is set but drag acts between two phases; a one-phase "
                     "run needs law = none (or [solver] phases = 2)", c->path);
-  if (c->consolidation.model != CONSOL_NONE && sph)
-    return ro_error(RO_EUNSUPPORTED, "%s: [consolidation] model = %s with method = sph: the SPH solver of "
-                    "this version carries the relative pore pressure unchanged; use method = fv or "
-                    "model = none", c->path, c->consolidation.model == CONSOL_FD ? "fd" : "cosine");
   if (c->erosion.law != EROSION_NONE && !(c->erosion.max_depth > 0.0) && !c->erosion.file[0])
     return ro_error(RO_EINPUT, "%s: [erosion] law = hungr with max_depth = 0: nothing can be eroded; "
                     "set [erosion] max_depth > 0 m or an erodible-depth raster [erosion] file", c->path);
   int screens = c->screens.file[0] || strspn(c->screens.rectangles, " \t;") != strlen(c->screens.rectangles);
-  if (screens && (sph || c->consolidation.model != CONSOL_FD))
+  if (screens && c->consolidation.model != CONSOL_FD)
     return ro_error(RO_EUNSUPPORTED, "%s: [screens]: drainage screens act through the fd consolidation "
-                    "columns: they need [consolidation] model = fd and method = fv", c->path);
-  if (c->solver.method == SOLVER_SPH && c->erosion.law != EROSION_NONE)
-    return ro_error(RO_EUNSUPPORTED, "%s: [erosion] law = %s with [solver] method = sph: the SPH solver "
-                    "of this version has no erosion; use method = fv or [erosion] law = none", c->path,
-                    erosion_name(c->erosion.law));
+                    "columns: they need [consolidation] model = fd", c->path);
   return RO_OK;
 }
 

@@ -3,7 +3,12 @@
  * volume conservation and exact gridding, momentum conservation, the Ritter dam break (L1 error over
  * three node spacings, observed order; REFERENCES.md 1), the Voellmy slab (REFERENCES.md 2), a
  * static mass below its friction angle, agreement with the finite-volume solver on one dam break,
- * independence of the thread count, set-up errors and a whole run through run_case. */
+ * independence of the thread count; two phases: the strong-drag Riemann problem against its star
+ * states (REFERENCES.md 4), momentum conservation with drag, Ritter over a solid held by friction
+ * and its agreement with FV, seed 000's limit case, a saturated layer at rest with Darcy seepage,
+ * thread independence; consolidation (cosine mode and FD columns against closed forms), a drainage
+ * screen that stops a liquefied slab, erosion (Hungr's slab, mass balance); set-up errors and a
+ * whole run through run_case. */
 #define _GNU_SOURCE /* feenableexcept, mkstemp */
 #include "testutil.h"
 
@@ -76,6 +81,32 @@ static void sim_close(sim *s)
   release_clean(&s->r);
   terrain_clean(&s->t);
   caseio_clean(&s->c);
+}
+
+/* Run the FV solver (the reference of the agreement tests) to t_end with the floating-point traps
+ * of this program off: test_fv checks the FV solver without them, and its vectorised loops may
+ * evaluate both branches of a select (a division by a dry cell's zero depth that is then discarded). */
+static void fv_run_untrapped(fv_solver *fv, double t_end)
+{
+#if defined(__GLIBC__) && defined(FE_INVALID)
+  int traps = fegetexcept();
+  fedisableexcept(FE_ALL_EXCEPT);
+#pragma omp parallel /* the trap mask is per thread: the OpenMP workers too */
+  fedisableexcept(FE_ALL_EXCEPT);
+#endif
+  while (fv_time(fv) < t_end * (1 - 1e-14)) {
+    double dt;
+    assert_int_equal(fv_step(fv, t_end - fv_time(fv), &dt), RO_OK);
+  }
+#if defined(__GLIBC__) && defined(FE_INVALID)
+#pragma omp parallel
+  {
+    feclearexcept(FE_ALL_EXCEPT);
+    feenableexcept(traps);
+  }
+  feclearexcept(FE_ALL_EXCEPT);
+  feenableexcept(traps);
+#endif
 }
 
 /* Sum of depth * cell area of a frame. */
@@ -626,10 +657,7 @@ static void t_fv_agreement(void **state)
   sim_run(&s, 6.0);
   fv_solver *fv = NULL;
   assert_int_equal(fv_create(&fv, &s.c, &s.t, &s.r), RO_OK);
-  while (fv_time(fv) < 6.0 * (1 - 1e-14)) {
-    double dt;
-    assert_int_equal(fv_step(fv, 6.0 - fv_time(fv), &dt), RO_OK);
-  }
+  fv_run_untrapped(fv, 6.0);
   output_frame fs, ff;
   sph_frame(s.sph, &fs);
   fv_frame(fv, &ff);
@@ -696,6 +724,570 @@ static void t_thread_independence(void **state)
 #endif
 }
 
+/* ------------------------------------------------------------------ two phases */
+
+/* Mean of field f over the cells of row j whose centres lie in [a, b]. */
+static double window_mean(const sim *s, const double *f, double a, double b, ptrdiff_t j)
+{
+  double sum = 0.0;
+  int n = 0;
+  for (ptrdiff_t i = 0; i < s->t.grid.nx; ++i) {
+    double x = ro_grid_xc(&s->t.grid, i);
+    if (x >= a && x <= b) {
+      sum += f[j * s->t.grid.nx + i];
+      ++n;
+    }
+  }
+  return n ? sum / n : NAN;
+}
+
+/* Volume of each set on the grid of a frame. */
+static void grid_set_volumes(const sim *s, const output_frame *fr, double *vs, double *vw)
+{
+  *vs = *vw = 0.0;
+  for (ptrdiff_t k = 0; k < ro_grid_size(&s->t.grid); ++k) {
+    *vs += fr->depth_solid[k];
+    *vw += fr->depth_fluid[k];
+  }
+  *vs *= s->t.grid.dx * s->t.grid.dy;
+  *vw *= s->t.grid.dx * s->t.grid.dy;
+}
+
+static const char *riemann2_case =
+    "[terrain]\ntype = plane\nslope_deg = 0\nnx = 200\nny = 2\ndx = 0.1\nx0 = -10\nboundary = wall\n"
+    "[release]\ntype = box\nx_min = -11\nx_max = 11\ny_min = -1\ny_max = 1e6\ndepth = 1\n"
+    "[material]\nrho_s = 2000\nrho_w = 1000\n[rheology]\nlaw = none\n"
+    "[drag]\nlaw = anderson\nv_t = %g\nm = 1\n"
+    "[solver]\nmethod = sph\nphases = 2\nslope_correction = false\nh_dry = 1e-10\n";
+
+/* The Riemann problem of REFERENCES.md 4 (left n = 0.69, right n = 0.39) set up on a case. */
+static void riemann2_open(sim *s, double v_t, double hl, double hr)
+{
+  char text[1024];
+  snprintf(text, sizeof text, riemann2_case, v_t);
+  sim_open(s, text);
+  ptrdiff_t n = ro_grid_size(&s->t.grid);
+  s->r.porosity_cell = malloc((size_t)n * sizeof(double));
+  for (ptrdiff_t k = 0; k < n; ++k) {
+    int left = ro_grid_xc(&s->t.grid, k % s->t.grid.nx) < 0.0;
+    s->r.porosity_cell[k] = left ? 0.69 : 0.39;
+    s->r.depth[k] = left ? hl : hr;
+  }
+}
+
+/* Strong drag (V_T = 1e-9 m/s), tan(phi) = 0: the sets move together as shallow water with an
+ * advected density; star states of REFERENCES.md 4 at a lattice spacing of 0.1 m (kappa 1.3). Each
+ * set's volume stays exactly constant, on the nodes and on the grid (round-off). */
+static void riemann2(double hl, double hr, const double win[4], double hls, double hrs, double us)
+{
+  sim s;
+  riemann2_open(&s, 1e-9, hl, hr);
+  sim_start(&s);
+  output_diag d0, d;
+  sph_diag(s.sph, &d0);
+  sim_run(&s, 1.0);
+  output_frame fr;
+  sph_frame(s.sph, &fr);
+  sph_diag(s.sph, &d);
+  double hL = window_mean(&s, fr.depth, win[0], win[1], 0), hR = window_mean(&s, fr.depth, win[2], win[3], 0);
+  double uL = window_mean(&s, fr.velocity_x, win[0], win[1], 0);
+  double uR = window_mean(&s, fr.velocity_x, win[2], win[3], 0);
+  double gs, gw;
+  grid_set_volumes(&s, &fr, &gs, &gw);
+  print_message("SPH strong drag h_L = %g, h_R = %g at 1 s (%td nodes, %ld steps): h_L* %.5f (exact %.6f, "
+                "%+.2e), h_R* %.5f (exact %.6f, %+.2e), u* %.5f / %.5f (exact %.6f, %+.2e / %+.2e); "
+                "grid volumes %.1e / %.1e\n", hl, hr, sph_node_count(s.sph), sph_steps(s.sph), hL, hls,
+                (hL - hls) / hls, hR, hrs, (hR - hrs) / hrs, uL, uR, us, (uL - us) / us,
+                (uR - us) / us, gs / d.volume_solid - 1.0, gw / d.volume_fluid - 1.0);
+  assert_close(hL, hls, 6e-3, 0.0); /* measured 0.1-0.5 % */
+  assert_close(hR, hrs, 6e-3, 0.0);
+  assert_close(uL, us, 1e-2, 0.0); /* measured 0.2-0.6 % */
+  assert_close(uR, us, 1e-2, 0.0);
+  assert_true(d.volume_solid == d0.volume_solid && d.volume_fluid == d0.volume_fluid);
+  assert_true(d.mass_error == 0.0);
+  assert_close(gs, d.volume_solid, 1e-13, 0.0);
+  assert_close(gw, d.volume_fluid, 1e-13, 0.0);
+  sim_close(&s);
+}
+
+static void t_two_phase_strong_drag(void **state)
+{
+  (void)state;
+  const double wa[4] = {-2.8, -0.6, 0.3, 2.5};
+  riemann2(1.0, 1.0, wa, 1.052198, 0.949118, -0.161448);
+  const double wb[4] = {-2.4, 0.7, 1.5, 3.6};
+  riemann2(2.0, 1.0, wb, 1.530998, 1.381012, 1.108000);
+}
+
+/* Total momentum rho_s sum m v (solid) + rho_w sum m v (fluid) of a spreading two-phase mass on a
+ * flat bed without walls or friction, with drag: the pressure and coupling forces are antisymmetric
+ * pair by pair and the drag parcels keep their momentum, so the total stays zero to round-off while
+ * the sets exchange momentum (the solid's own momentum is not zero: the release is asymmetric). */
+static void t_two_phase_momentum(void **state)
+{
+  (void)state;
+  sim s;
+  sim_open(&s, "[terrain]\ntype = plane\nslope_deg = 0\nnx = 60\nny = 60\ndx = 1\nboundary = open\n"
+               "[release]\ntype = cap\nxc = 27.3\nyc = 31.1\nrx = 9\nry = 7\ndepth = 2\nporosity = 0.5\n"
+               "[material]\nrho_s = 2000\nrho_w = 1000\n[rheology]\nlaw = none\n"
+               "[drag]\nlaw = anderson\nv_t = 1e-2\nm = 1\n[solver]\nmethod = sph\nphases = 2\n");
+  ptrdiff_t n = ro_grid_size(&s.t.grid);
+  s.r.porosity_cell = malloc((size_t)n * sizeof(double));
+  for (ptrdiff_t k = 0; k < n; ++k) s.r.porosity_cell[k] = k % 60 < 27 ? 0.7 : 0.3;
+  sim_start(&s);
+  sim_run(&s, 3.0);
+  output_nodes nd;
+  sph_nodes(s.sph, &nd);
+  double p[2][2] = {{0.0, 0.0}, {0.0, 0.0}}, pa = 0.0;
+  for (ptrdiff_t k = 0; k < nd.n; ++k) {
+    if (!nd.active[k]) continue;
+    int set = nd.set[k] != 0.0;
+    double rho = set ? 1000.0 : 2000.0;
+    p[set][0] += rho * nd.volume[k] * nd.velocity_x[k];
+    p[set][1] += rho * nd.volume[k] * nd.velocity_y[k];
+    pa += rho * nd.volume[k] * hypot(nd.velocity_x[k], nd.velocity_y[k]);
+  }
+  double tot = hypot(p[0][0] + p[1][0], p[0][1] + p[1][1]), ps = hypot(p[0][0], p[0][1]);
+  print_message("two-phase spreading cap with drag, 3 s: |total momentum| / sum rho m |v| = %.2e; solid "
+                "alone %.2e (%td nodes, all in)\n", tot / pa, ps / pa, sph_node_count(s.sph));
+  assert_int_equal(sph_node_count(s.sph), sph_node_capacity(s.sph));
+  assert_true(ps > 1e-3 * pa);
+  assert_true(tot < 1e-13 * pa);
+  sim_close(&s);
+}
+
+/* Zero drag, the solid held by friction (tan(phi) = 19): water 5 mm deep over x < 5 m on a uniform
+ * solid layer of 10 mm runs off as Ritter's dry dam break (REFERENCES.md 1; the solid is its bed);
+ * the solid nodes do not move at all. Strip of 10 m x 16 cells, kappa 2.6, as t_ritter. */
+static double two_phase_ritter(int nx, int check_fv)
+{
+  char text[1024];
+  snprintf(text, sizeof text,
+           "[terrain]\ntype = plane\nslope_deg = 0\nnx = %d\nny = 16\ndx = %.17g\nboundary = wall\n"
+           "[release]\ntype = box\nx_min = -1\nx_max = 20\ny_min = -1\ny_max = 1e6\ndepth = 1\n"
+           "[material]\nrho_s = 2000\nrho_w = 1000\n[rheology]\nlaw = coulomb\ntan_phi = 19\n"
+           "[solver]\nmethod = sph\nphases = 2\nslope_correction = false\nh_dry = 1e-10\ncfl = 0.45\n"
+           "[sph]\nkappa = 2.6\n", nx, 10.0 / nx);
+  sim s;
+  sim_open(&s, text);
+  ptrdiff_t n = ro_grid_size(&s.t.grid);
+  s.r.porosity_cell = malloc((size_t)n * sizeof(double));
+  const double hs = 0.01;
+  for (ptrdiff_t k = 0; k < n; ++k) {
+    double hw = ro_grid_xc(&s.t.grid, k % nx) < 5.0 ? 0.005 : 0.0;
+    s.r.depth[k] = hs + hw;
+    s.r.porosity_cell[k] = hw / (hs + hw);
+  }
+  sim_start(&s);
+  output_nodes nd;
+  sph_nodes(s.sph, &nd);
+  ptrdiff_t nn = nd.n;
+  double *x0 = malloc(2 * (size_t)nn * sizeof(double));
+  memcpy(x0, nd.x, (size_t)nn * sizeof(double));
+  memcpy(x0 + nn, nd.y, (size_t)nn * sizeof(double));
+  sim_run(&s, 6.0);
+  sph_nodes(s.sph, &nd);
+  double moved = 0.0;
+  for (ptrdiff_t k = 0; k < nn; ++k)
+    if (nd.set[k] == 0.0)
+      moved = fmax(moved, fabs(nd.x[k] - x0[k]) + fabs(nd.y[k] - x0[nn + k]) +
+                              fabs(nd.velocity_x[k]) + fabs(nd.velocity_y[k]));
+  free(x0);
+  output_frame fr;
+  sph_frame(s.sph, &fr);
+  const double dx = 10.0 / nx;
+  double err = 0.0, diff = 0.0, norm = 0.0;
+  for (ptrdiff_t k = 0; k < n; ++k) {
+    double h, u;
+    exact_ritter((k % nx + 0.5) * dx, 6.0, 5.0, 0.005, G, &h, &u);
+    err += fabs(fr.depth_fluid[k] - h) * dx;
+  }
+  err /= 10.0 * 16;
+  if (check_fv) {
+    /* FV on the same case and release: the gridded fluid depths differ by a fraction of FV's L1 */
+    fv_solver *fv = NULL;
+    assert_int_equal(fv_create(&fv, &s.c, &s.t, &s.r), RO_OK);
+    fv_run_untrapped(fv, 6.0);
+    output_frame ff;
+    fv_frame(fv, &ff);
+    double efv = 0.0;
+    for (ptrdiff_t k = 0; k < n; ++k) {
+      double h, u;
+      exact_ritter((k % nx + 0.5) * dx, 6.0, 5.0, 0.005, G, &h, &u);
+      diff += fabs(fr.depth_fluid[k] - ff.depth_fluid[k]) + fabs(fr.depth_solid[k] - ff.depth_solid[k]);
+      norm += fabs(ff.depth_fluid[k]) + fabs(ff.depth_solid[k]);
+      efv += fabs(ff.depth_fluid[k] - h) * dx;
+    }
+    double dw = 0.0, nw = 0.0;
+    for (ptrdiff_t k = 0; k < n; ++k) {
+      dw += fabs(fr.depth_fluid[k] - ff.depth_fluid[k]);
+      nw += fabs(ff.depth_fluid[k]);
+    }
+    print_message("FV vs SPH two-phase (water over a held solid, nx %d, 6 s): L1(SPH - FV) / L1(FV) = %.3e "
+                  "(both sets), %.3e (fluid alone); against Ritter FV %.3e m, SPH %.3e m\n", nx,
+                  diff / norm, dw / nw, efv / (10.0 * 16), err);
+    assert_true(dw / nw < 0.012); /* measured 6.8e-3 */
+    fv_free(fv);
+  }
+  print_message("SPH zero drag, solid held, nx %d (%td nodes, %ld steps): water L1 error %.3e m (%.2f %% of "
+                "h_l) against Ritter; solid: max |dx| + |u| %.1e\n", nx, sph_node_capacity(s.sph),
+                sph_steps(s.sph), err, 100.0 * err / 0.005, moved);
+  assert_true(moved == 0.0);
+  sim_close(&s);
+  return err;
+}
+
+static void t_two_phase_ritter(void **state)
+{
+  (void)state;
+  double e1 = two_phase_ritter(100, 0), e2 = two_phase_ritter(200, 1);
+  /* the one-phase solver on the same strip: 5.02e-5 (nx 100) and 2.50e-5 m (nx 200) */
+  assert_true(e2 < 3.5e-5);
+  assert_true(e2 < e1);
+}
+
+/* Seed 000's limit case: a saturated block (n = 0.4, 1 m) with tan(phi) = 19 and no interaction
+ * (drag none): the solid stops where it is and the water runs out of it onto the bare bed. */
+static void t_two_phase_limit(void **state)
+{
+  (void)state;
+  sim s;
+  sim_open(&s, "[terrain]\ntype = plane\nslope_deg = 0\nnx = 60\nny = 8\ndx = 0.5\nboundary = wall\n"
+               "[release]\ntype = box\nx_min = 0\nx_max = 10\ny_min = -1\ny_max = 1e6\ndepth = 1\n"
+               "porosity = 0.4\n[material]\nrho_s = 2000\nrho_w = 1000\n"
+               "[rheology]\nlaw = coulomb\ntan_phi = 19\n[drag]\nlaw = none\n"
+               "[solver]\nmethod = sph\nphases = 2\nslope_correction = false\n");
+  sim_start(&s);
+  output_nodes nd;
+  sph_nodes(s.sph, &nd);
+  ptrdiff_t nn = nd.n;
+  double *x0 = malloc((size_t)nn * sizeof(double));
+  memcpy(x0, nd.x, (size_t)nn * sizeof(double));
+  sim_run(&s, 3.0);
+  sph_nodes(s.sph, &nd);
+  double moved = 0.0, out = 0.0, vw = 0.0, front = 0.0;
+  for (ptrdiff_t k = 0; k < nn; ++k) {
+    if (nd.set[k] == 0.0) {
+      moved = fmax(moved, fabs(nd.x[k] - x0[k]) + fabs(nd.velocity_x[k]));
+      continue;
+    }
+    vw += nd.volume[k];
+    if (nd.x[k] > 10.0) out += nd.volume[k];
+    front = fmax(front, nd.x[k]);
+  }
+  free(x0);
+  /* the water leaves the solid's edge as a dam break of depth 0.4 m onto a bed 0.6 m lower: its
+   * front moves at no more than 2 sqrt(g 0.4) = 3.96 m/s (Ritter) */
+  print_message("limit case, 3 s: solid max |dx| + |u| = %.1e; %.1f %% of the water beyond the solid, "
+                "water front %.2f m (Ritter bound %.2f m)\n", moved, 100.0 * out / vw, front,
+                10.0 + 2.0 * sqrt(G * 0.4) * 3.0);
+  assert_true(moved == 0.0);
+  assert_true(out > 0.15 * vw);
+  assert_true(front > 14.0 && front < 10.0 + 2.0 * sqrt(G * 0.4) * 3.0 + 1.0);
+  sim_close(&s);
+}
+
+static const char *saturated2_case =
+    "[terrain]\ntype = plane\nslope_deg = %g\nnx = 30\nny = 4\ndx = 1\nz0 = 100\nboundary = wall\n"
+    "[release]\ntype = box\nx_min = -1\nx_max = 1e6\ny_min = -1\ny_max = 1e6\ndepth = 2\nporosity = 0.4\n"
+    "[material]\nrho_s = 2000\nrho_w = 1000\n[rheology]\nlaw = coulomb\ntan_phi = 1\n"
+    "[drag]\nlaw = darcy\nconductivity = 1e-3\n[solver]\nmethod = sph\nphases = 2\n";
+
+/* A saturated layer on 15 degrees, below its drained effective friction angle (tan = 0.375:
+ * 20.6 degrees), stays at rest to the bit while its water seeps downhill at the Darcy velocity
+ * k sin(theta) cos(theta) / n (the implicit drag over the whole step gives that equilibrium
+ * exactly); on 25 degrees it moves. */
+static void t_two_phase_saturated_slope(void **state)
+{
+  (void)state;
+  char text[1024];
+  const double th = 15.0 * M_PI / 180.0, ue = 1e-3 * sin(th) * cos(th) / 0.4;
+  snprintf(text, sizeof text, saturated2_case, 15.0);
+  sim s;
+  sim_open(&s, text);
+  sim_start(&s);
+  output_nodes nd;
+  sph_nodes(s.sph, &nd);
+  ptrdiff_t nn = nd.n;
+  double *x0 = malloc((size_t)nn * sizeof(double));
+  memcpy(x0, nd.x, (size_t)nn * sizeof(double));
+  sim_run(&s, 20.0);
+  sph_nodes(s.sph, &nd);
+  double moved = 0.0, uw = 0.0, uw_min = INFINITY, uw_max = -INFINITY;
+  int nw = 0;
+  for (ptrdiff_t k = 0; k < nn; ++k) {
+    if (nd.set[k] == 0.0) {
+      moved = fmax(moved, fabs(nd.x[k] - x0[k]) + fabs(nd.velocity_x[k]) + fabs(nd.velocity_y[k]));
+      continue;
+    }
+    if (nd.x[k] < 5.0 || nd.x[k] > 25.0) continue; /* away from the end walls */
+    double u = nd.velocity_x[k]; /* horizontal, as FV's test (docs/model.md) */
+    uw += u;
+    uw_min = fmin(uw_min, u);
+    uw_max = fmax(uw_max, u);
+    ++nw;
+  }
+  uw /= nw;
+  free(x0);
+  print_message("SPH saturated layer on 15 deg: solid max |dx| + |u| %.1e; seepage %.4e m/s (%.4e .. %.4e; "
+                "Darcy %.4e, %+.1e)\n", moved, uw, uw_min, uw_max, ue, (uw - ue) / ue);
+  assert_true(moved == 0.0);
+  assert_close(uw, ue, 1e-2, 0.0); /* measured +0.25 % */
+  assert_close(uw_min, ue, 1e-2, 0.0);
+  assert_close(uw_max, ue, 1e-2, 0.0);
+  sim_close(&s);
+
+  snprintf(text, sizeof text, saturated2_case, 25.0);
+  sim_open(&s, text);
+  sim_start(&s);
+  sim_run(&s, 2.0);
+  sph_nodes(s.sph, &nd);
+  double us = 0.0;
+  for (ptrdiff_t k = 0; k < nd.n; ++k)
+    if (nd.set[k] == 0.0) us = fmax(us, nd.velocity_x[k]);
+  print_message("on 25 deg: solid speed up to %.3f m/s at 2 s\n", us);
+  assert_true(us > 0.5);
+  sim_close(&s);
+}
+
+/* Two phases, 1 vs 2 threads: node arrays and gridded fields of both sets bit-identical (a mass
+ * with drag, Voellmy friction and walls on plane_flat; 4000 nodes, so the loops run threaded). */
+static void t_two_phase_threads(void **state)
+{
+  (void)state;
+#ifdef _OPENMP
+  const char *text =
+      "[terrain]\ntype = plane_flat\nslope_deg = 25\nslope_length = 40\nnx = 70\nny = 40\ndx = 1\n"
+      "z0 = 30\nboundary = wall\n[release]\ntype = ellipse\nxc = 12\nyc = 20\nrx = 8\nry = 6\n"
+      "depth = 2\nporosity = 0.45\npore_pressure = 0.3\n[material]\nrho_s = 2000\nrho_w = 1000\n"
+      "[rheology]\nlaw = voellmy\ntan_phi = 0.3\nxi = 400\n[drag]\nlaw = anderson\nv_t = 1e-3\nm = 1\n"
+      "[solver]\nmethod = sph\nphases = 2\n[sph]\nspacing = 0.5\n";
+  double *res[2] = {NULL, NULL};
+  size_t nbytes = 0;
+  for (int q = 0; q < 2; ++q) {
+    omp_set_num_threads(q + 1);
+    sim s;
+    sim_open(&s, text);
+    sim_start(&s);
+    sim_run(&s, 3.0);
+    output_frame fr;
+    sph_frame(s.sph, &fr);
+    output_nodes nd;
+    sph_nodes(s.sph, &nd);
+    ptrdiff_t n = ro_grid_size(&s.t.grid), m = nd.n;
+    nbytes = (5 * (size_t)n + 5 * (size_t)m) * sizeof(double);
+    res[q] = malloc(nbytes);
+    double *r = res[q];
+    const double *f[5] = {fr.depth_solid, fr.depth_fluid, fr.velocity_solid_x, fr.velocity_fluid_x,
+                          fr.pore_pressure_base};
+    for (int k = 0; k < 5; ++k) memcpy(r + k * n, f[k], (size_t)n * sizeof(double));
+    const double *g[5] = {nd.x, nd.y, nd.velocity_x, nd.velocity_y, nd.depth};
+    for (int k = 0; k < 5; ++k) memcpy(r + 5 * n + k * m, g[k], (size_t)m * sizeof(double));
+    output_diag d;
+    sph_diag(s.sph, &d);
+    print_message("two phases, %d thread(s): %td nodes, %ld steps, front %.2f m, mass error %.1e\n", q + 1,
+                  sph_node_count(s.sph), sph_steps(s.sph), d.front_position, d.mass_error);
+    assert_true(d.mass_error == 0.0);
+    sim_close(&s);
+  }
+  assert_int_equal(memcmp(res[0], res[1], nbytes), 0);
+  free(res[0]);
+  free(res[1]);
+  omp_set_num_threads(2);
+#else
+  skip();
+#endif
+}
+
+/* ------------------------------------------------------------------ consolidation, screens */
+
+/* A uniform layer at rest (2 m, n = 0.4, P = 0.8, walls) consolidates by the single cosine mode
+ * (seed 001 Eqs. 23-25), the cases of test_fv.c: each node's basal pressure follows
+ * p_b0 exp(-beta t), beta = c_v pi^2 / (4 h^2), with its own column height h (the kernel-sum depth,
+ * 2 m to the lattice error 5e-5), and the gridded value the FV closed form for h = 2 m. */
+static void sph_consolidating_layer(int phases, const char *extra, double cv, double t_end)
+{
+  char text[1024];
+  snprintf(text, sizeof text,
+           "[terrain]\ntype = plane\nslope_deg = 0\nnx = 20\nny = 10\ndx = 1\nboundary = wall\n"
+           "[release]\ntype = box\nx_min = -1\nx_max = 100\ny_min = -1\ny_max = 100\ndepth = 2\n"
+           "porosity = 0.4\npore_pressure = 0.8\n[material]\nrho_s = 2000\nrho_w = 1000\n"
+           "[rheology]\nlaw = coulomb\ntan_phi = 0.5\n[consolidation]\nmodel = cosine\n"
+           "[solver]\nmethod = sph\nphases = %d\ndt_max = 0.05\n%s",
+           phases, extra);
+  sim s;
+  sim_open(&s, text);
+  sim_start(&s);
+  output_nodes nd;
+  sph_nodes(s.sph, &nd);
+  ptrdiff_t n = nd.n;
+  double *h0 = malloc((size_t)n * sizeof(double));
+  memcpy(h0, nd.depth, (size_t)n * sizeof(double));
+  sim_run(&s, t_end);
+  sph_nodes(s.sph, &nd);
+  double worst = 0.0, pn = 0.0;
+  for (ptrdiff_t k = 0; k < n; ++k) {
+    if (nd.set[k] != 0.0) continue;
+    double H = phases == 2 ? h0[k] / 0.6 : h0[k]; /* the column: solid depth over (1 - n) */
+    double p0 = 0.8 * 0.6 * 1000.0 * G * H, pe = p0 * exp(-cv * M_PI * M_PI / (4.0 * H * H) * t_end);
+    worst = fmax(worst, fabs(nd.pore_pressure[k] - pe) / pe);
+    pn = nd.pore_pressure[k];
+  }
+  free(h0);
+  output_frame fr;
+  sph_frame(s.sph, &fr);
+  const double p0 = 0.8 * 0.6 * 1000.0 * G * 2.0, pe = p0 * exp(-cv * M_PI * M_PI / 16.0 * t_end);
+  double wg = 0.0;
+  for (ptrdiff_t k = 0; k < 200; ++k) wg = fmax(wg, fabs(fr.pore_pressure_base[k] - pe) / pe);
+  print_message("SPH consolidating layer, %d phase(s), c_v = %.4g m^2/s: node p_b %.6g Pa after %.3g s, max "
+                "error %.1e relative to each node's closed form; grid %.6g (FV closed form %.6g, %.1e)\n",
+                phases, cv, pn, t_end, worst, fr.pore_pressure_base[105], pe, wg);
+  assert_true(worst < 1e-10);
+  assert_true(wg < 5e-4); /* the lattice depth error of the kernel sum */
+  sim_close(&s);
+}
+
+static void t_consolidation_cosine(void **state)
+{
+  (void)state;
+  sph_consolidating_layer(1, "[consolidation]\ncv = 0.01\n", 0.01, 100.0);
+  /* c_v = k_v kbar / (rho_w g): 8e8 Pa x 1e-4 m/s / (1000 x 9.81) */
+  sph_consolidating_layer(2, "[drag]\nlaw = darcy\nconductivity = 1e-4\n[consolidation]\nk_v = 8e8\n",
+                          8e8 * 1e-4 / (1000.0 * G), 0.5);
+}
+
+/* FD columns (seed 001 Eq. 26) carried by the nodes, started in the first mode: at rest it decays as
+ * the single cosine mode, to the column's discretisation error (the numbers of test_fv.c); over the
+ * drainage screen (x < 5 m) the base is drained, p_b = 0, and the friction sees the full weight. */
+static void t_consolidation_fd(void **state)
+{
+  (void)state;
+  const char *integ[2] = {"ftcs", "cvode"};
+  for (int q = 0; q < 2; ++q) {
+    char text[1024];
+    snprintf(text, sizeof text,
+             "[terrain]\ntype = plane\nslope_deg = 0\nnx = 20\nny = 10\ndx = 1\nboundary = wall\n"
+             "[release]\ntype = box\nx_min = -1\nx_max = 100\ny_min = -1\ny_max = 100\ndepth = 2\n"
+             "porosity = 0.4\npore_pressure = 0.8\n[material]\nrho_s = 2000\nrho_w = 1000\n"
+             "[rheology]\nlaw = coulomb\ntan_phi = 0.5\n[screens]\nrectangles = 0 5 0 10\n"
+             "[solver]\nmethod = sph\ndt_max = 0.5\n[consolidation]\nmodel = fd\ncv = 0.01\nnz = 41\n"
+             "integrator = %s\nrtol = 1e-8\natol = 1e-6\n", integ[q]);
+    sim s;
+    sim_open(&s, text);
+    sim_start(&s);
+    sim_run(&s, 100.0);
+    output_nodes nd;
+    sph_nodes(s.sph, &nd);
+    double worst = 0.0, screen = 0.0, pn = 0.0;
+    for (ptrdiff_t k = 0; k < nd.n; ++k) {
+      double H = nd.depth[k], pe = 0.8 * 0.6 * 1000.0 * G * H * exp(-0.01 * M_PI * M_PI / (4.0 * H * H) * 100.0);
+      if (nd.x[k] < 5.0) screen = fmax(screen, fabs(nd.pore_pressure[k]));
+      else if (nd.x[k] > 7.0) {
+        worst = fmax(worst, fabs(nd.pore_pressure[k] - pe) / pe);
+        pn = nd.pore_pressure[k];
+      }
+    }
+    print_message("SPH fd columns (%s, nz 41): node p_b %.6g Pa after 100 s, max error %.1e relative to the "
+                  "first mode; on the screen max |p_b| = %.1e Pa\n", integ[q], pn, worst, screen);
+    assert_true(worst < 1e-3);
+    assert_true(screen == 0.0);
+    sim_close(&s);
+  }
+}
+
+/* A drainage screen stops a liquefied flow (seed 001, last sections): a slab of P = 1 on 20
+ * degrees with tan(phi) = 0.9 slides freely (no effective stress) except over the screen, where the
+ * grains carry the whole weight and friction decelerates them at g (cos 20 tan(phi) - sin 20)
+ * cos 20 = 4.5 m/s^2: the slab arrives at about 8 m/s and stops on the screen within 8 s. */
+static void t_screen_stops(void **state)
+{
+  (void)state;
+  double xmax[2];
+  for (int q = 0; q < 2; ++q) {
+    char text[1024];
+    snprintf(text, sizeof text,
+             "[terrain]\ntype = plane\nslope_deg = 20\nnx = 60\nny = 4\ndx = 1\nz0 = 50\nboundary = wall\n"
+             "[release]\ntype = box\nx_min = 2\nx_max = 10\ny_min = -1\ny_max = 100\ndepth = 1\n"
+             "porosity = 0.4\npore_pressure = 1\n[material]\nrho_s = 2000\nrho_w = 1000\n"
+             "[rheology]\nlaw = coulomb\ntan_phi = 0.9\n%s[solver]\nmethod = sph\n"
+             "[consolidation]\nmodel = fd\ncv = 1e-8\nnz = 11\n",
+             q ? "[screens]\nrectangles = 20 60 0 4\n" : "");
+    sim s;
+    sim_open(&s, text);
+    sim_start(&s);
+    sim_run(&s, 8.0);
+    output_nodes nd;
+    sph_nodes(s.sph, &nd);
+    xmax[q] = 0.0;
+    double vmax = 0.0;
+    for (ptrdiff_t k = 0; k < nd.n; ++k) {
+      if (!nd.active[k]) continue;
+      xmax[q] = fmax(xmax[q], nd.x[k]);
+      vmax = fmax(vmax, hypot(nd.velocity_x[k], nd.velocity_y[k]));
+    }
+    print_message("liquefied slab on 20 deg, %s: front node at %.2f m after 8 s; largest node speed %.2e m/s\n",
+                  q ? "screen from x = 20 m" : "no screen", xmax[q], vmax);
+    /* without the screen the slab slides freely into the end wall (x = 60 m at 5.6 s) and is still
+     * moving; with it every node is at rest and the front within 7 m of x = 20 m plus the slab's
+     * spreading */
+    if (q) {
+      assert_true(vmax == 0.0);
+      assert_true(xmax[1] < 35.0);
+    } else {
+      assert_true(vmax > 5.0);
+    }
+    sim_close(&s);
+  }
+}
+
+/* ------------------------------------------------------------------ erosion */
+
+/* Frictionless slab on a 30 degree plane eroding its bed (Hungr's law, E_s = 0.01 1/m), the case of
+ * test_fv.c: with the entrained mass joining at rest, h = h0 cosh(w t), v = (w / E_s) tanh(w t),
+ * w = sqrt(E_s g sin(theta)) in the uniform middle of a long slab (walls across, so the slab stays
+ * uniform in y). The volume the nodes gained equals the volume the bed lost, and the mass balance
+ * with the eroded volume closes to round-off. */
+static void t_erosion_slab(void **state)
+{
+  (void)state;
+  const double th = 30.0 * M_PI / 180.0, hn = 2.0, es = 0.01;
+  char text[1024];
+  snprintf(text, sizeof text,
+           "[terrain]\ntype = plane\nslope_deg = 30\nnx = 100\nny = 3\ndx = 1\nz0 = 100\nboundary = wall\n"
+           "[release]\ntype = box\nx_min = 0\nx_max = 100\ny_min = -1\ny_max = 10\ndepth = %.17g\n"
+           "porosity = 0\n[material]\nrho_s = 2000\nrho_w = 0\n[rheology]\nlaw = none\n"
+           "[erosion]\nlaw = hungr\ne_s = %g\nmax_depth = 10\n[solver]\nmethod = sph\n",
+           hn / cos(th), es);
+  sim s;
+  sim_open(&s, text);
+  sim_start(&s);
+  const double w = sqrt(es * G * sin(th)), T = 2.0;
+  sim_run(&s, T);
+  output_nodes nd;
+  sph_nodes(s.sph, &nd);
+  const double He = hn / cos(th) * cosh(w * T), ve = w / es * tanh(w * T);
+  double eh = 0.0, ev = 0.0;
+  for (ptrdiff_t k = 0; k < nd.n; ++k) {
+    if (nd.x[k] < 40.0 || nd.x[k] > 60.0) continue;
+    eh = fmax(eh, fabs(nd.depth[k] - He) / He);
+    ev = fmax(ev, fabs(nd.velocity_x[k] / cos(th) - ve) / ve);
+  }
+  const double *z = sph_bed(s.sph);
+  double lost = 0.0;
+  for (ptrdiff_t k = 0; k < ro_grid_size(&s.t.grid); ++k) lost += s.t.z[k] - z[k];
+  output_diag d;
+  sph_diag(s.sph, &d);
+  print_message("SPH eroding slab t = %.1f s: node depth %.2e, speed %.2e relative (exact %.5f m, %.4f m/s); "
+                "eroded %.4f m^3 (bed lost %.4f, %.1e), mass error %.1e\n", T, eh, ev, He, ve,
+                sph_eroded_volume(s.sph), lost, sph_eroded_volume(s.sph) / lost - 1.0, d.mass_error);
+  assert_true(eh < 2e-3); /* measured 6.4e-4 */
+  assert_true(ev < 1e-3); /* measured 3.9e-5 */
+  assert_true(sph_eroded_volume(s.sph) > 0.05 * s.r.volume);
+  assert_close(sph_eroded_volume(s.sph), lost, 1e-12, 0.0);
+  assert_true(fabs(d.mass_error) < 1e-13);
+  sim_close(&s);
+}
+
 /* ------------------------------------------------------------------ errors, whole runs */
 
 static int n_errors;
@@ -715,8 +1307,10 @@ static void t_create_errors(void **state)
   n_errors = 0;
   sim_open(&s, "[terrain]\ntype = plane\nnx = 20\nny = 10\n[release]\ntype = box\nx_min = 2\n"
                "x_max = 8\ny_min = 2\ny_max = 8\n[solver]\nmethod = sph\nphases = 2\n");
-  assert_int_equal(sph_create(&p, &s.c, &s.t, &s.r), RO_EUNSUPPORTED);
+  s.c.material.rho_w = 0.0; /* two phases need rho_s > rho_w > 0 */
+  assert_int_equal(sph_create(&p, &s.c, &s.t, &s.r), RO_EINPUT);
   assert_null(p);
+  s.c.material.rho_w = 1000.0;
   s.c.solver.phases = 1;
   s.c.sph.spacing = 50.0; /* one lattice point, on no released cell */
   assert_int_equal(sph_create(&p, &s.c, &s.t, &s.r), RO_EINPUT);
@@ -730,10 +1324,12 @@ static void t_create_errors(void **state)
   /* what run_case refuses for SPH */
   s.c.rheology.xi = 500.0;
   assert_int_equal(run_check_supported(&s.c), RO_OK);
-  s.c.erosion.law = EROSION_HUNGR;
+  s.c.erosion.law = EROSION_HUNGR; /* supported by SPH now; nothing to erode is an input error */
   s.c.erosion.max_depth = 1.0;
+  assert_int_equal(run_check_supported(&s.c), RO_OK);
+  s.c.erosion.max_depth = 0.0;
   old = ro_set_error_handler(count_errors);
-  assert_int_equal(run_check_supported(&s.c), RO_EUNSUPPORTED);
+  assert_int_equal(run_check_supported(&s.c), RO_EINPUT);
   ro_set_error_handler(old);
   sim_close(&s);
 }
@@ -810,11 +1406,22 @@ int main(void)
       cmocka_unit_test(t_momentum),
       cmocka_unit_test(t_fv_agreement),
       cmocka_unit_test(t_thread_independence),
+      cmocka_unit_test(t_two_phase_strong_drag),
+      cmocka_unit_test(t_two_phase_momentum),
+      cmocka_unit_test(t_two_phase_ritter),
+      cmocka_unit_test(t_two_phase_limit),
+      cmocka_unit_test(t_two_phase_saturated_slope),
+      cmocka_unit_test(t_two_phase_threads),
+      cmocka_unit_test(t_consolidation_cosine),
+      cmocka_unit_test(t_consolidation_fd),
+      cmocka_unit_test(t_screen_stops),
+      cmocka_unit_test(t_erosion_slab),
       cmocka_unit_test(t_create_errors),
       cmocka_unit_test(t_run_case),
   };
 #if defined(__GLIBC__) && defined(FE_INVALID)
   feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
 #endif
+  if (getenv("TEST_SPH_FILTER")) cmocka_set_test_filter(getenv("TEST_SPH_FILTER")); /* e.g. "t_two*" */
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -3,9 +3,13 @@
  * right-hand-side evaluations of one node per second (4 per node step) and pair interactions per
  * second (node pairs within the kernel support, summed over every kernel sum), on a fully wet square
  * of N nodes: a 1 m deep lake with a 0.5 m Gaussian hump in the middle, walls, Voellmy friction, on
- * a lattice of 1 m (so N = n x n cells). The thread count is OMP_NUM_THREADS or --threads. Prints the
- * build flags and one line per size.
- *   sph_throughput [--threads N] [--nodes N[,N...]] [--steps S] [--kernel cubic|wendland] */
+ * a lattice of 1 m (so N = n x n cells). Two phases (--phases 2): the same lake, saturated (porosity
+ * 0.4, a solid and a fluid node per lattice point, so n x n = N / 2 cells), Anderson drag
+ * (V_T = 1e-3 m/s), the implicit drag and basal stress step. The thread count is OMP_NUM_THREADS or
+ * --threads. The machine may be shared: each size is timed --repeat times (default 3) and the best
+ * is printed. Prints the build flags and one line per size and phase count.
+ *   sph_throughput [--threads N] [--nodes N[,N...]] [--phases 1|2|1,2] [--steps S] [--repeat R]
+ *                  [--kernel cubic|wendland] */
 #include "config.h"
 
 #include <math.h>
@@ -23,16 +27,17 @@
 #include "terrain.h"
 #include "version.h"
 
-static int run(long nodes, int steps, const char *kernel)
+static int run(long nodes, int phases, int steps, int repeat, const char *kernel)
 {
-  int n = (int)lround(sqrt((double)nodes));
+  int n = (int)lround(sqrt((double)nodes / phases));
   char text[2048];
   snprintf(text, sizeof text,
            "[terrain]\ntype = plane\nslope_deg = 0\nnx = %d\nny = %d\ndx = 1\nboundary = wall\n"
            "[release]\ntype = box\nx_min = -1\nx_max = 1e9\ny_min = -1\ny_max = 1e9\ndepth = 1\n"
-           "[rheology]\nlaw = voellmy\ntan_phi = 0.1\nxi = 500\n[solver]\nmethod = sph\n"
-           "[sph]\nkernel = %s\n",
-           n, n, kernel);
+           "porosity = 0.4\n[material]\nrho_s = 2000\nrho_w = 1000\n"
+           "[rheology]\nlaw = voellmy\ntan_phi = 0.1\nxi = 500\n[solver]\nmethod = sph\nphases = %d\n"
+           "[sph]\nkernel = %s\n%s",
+           n, n, phases, kernel, phases == 2 ? "[drag]\nlaw = anderson\nv_t = 1e-3\nm = 1\n" : "");
   ro_case c;
   terrain t = {0};
   release r = {0};
@@ -59,15 +64,23 @@ static int run(long nodes, int steps, const char *kernel)
     fprintf(stderr, "sph_throughput: %s\n", ro_last_error());
     return 1;
   }
-  double ns0 = sph_node_steps(s), rh0 = sph_rhs_evals(s), pr0 = sph_pair_interactions(s);
-  w0 = ro_wall_time();
-  for (int k = 0; k < steps; ++k)
-    if (sph_step(s, 1e9, &dt)) {
-      fprintf(stderr, "sph_throughput: %s\n", ro_last_error());
-      return 1;
+  double wall = INFINITY, ns = 0.0, rh = 0.0, pr = 0.0;
+  for (int rep = 0; rep < repeat; ++rep) {
+    double ns0 = sph_node_steps(s), rh0 = sph_rhs_evals(s), pr0 = sph_pair_interactions(s);
+    w0 = ro_wall_time();
+    for (int k = 0; k < steps; ++k)
+      if (sph_step(s, 1e9, &dt)) {
+        fprintf(stderr, "sph_throughput: %s\n", ro_last_error());
+        return 1;
+      }
+    double wr = ro_wall_time() - w0;
+    if (wr < wall) { /* the best of the repeats (same work each time) */
+      wall = wr;
+      ns = sph_node_steps(s) - ns0;
+      rh = sph_rhs_evals(s) - rh0;
+      pr = sph_pair_interactions(s) - pr0;
     }
-  double wall = ro_wall_time() - w0;
-  double ns = sph_node_steps(s) - ns0, rh = sph_rhs_evals(s) - rh0, pr = sph_pair_interactions(s) - pr0;
+  }
   /* one gridding, as run_case does once per step for the maxima */
   w0 = ro_wall_time();
   output_frame fr;
@@ -77,10 +90,10 @@ static int run(long nodes, int steps, const char *kernel)
 #ifdef _OPENMP
   threads = omp_get_max_threads();
 #endif
-  printf("%-8s nodes %8td threads %d steps %3d wall %7.3f s  %.3e node steps/s  %.3e rhs/s  "
-         "%.3e pairs/s  (%.1f pairs per node and sum; set-up %.2f s, one gridding %.3f s)\n",
-         kernel, sph_node_count(s), threads, steps, wall, ns / wall, rh / wall, pr / wall,
-         pr / (5.0 * ns), setup, grid);
+  printf("%-8s phases %d nodes %8td threads %d steps %3d wall %7.3f s  %.3e node steps/s  %.3e rhs/s  "
+         "%.3e pairs/s  (%.1f pairs per node step; set-up %.2f s, one gridding %.3f s)\n",
+         kernel, phases, sph_node_count(s), threads, steps, wall, ns / wall, rh / wall, pr / wall,
+         pr / ns, setup, grid);
   sph_free(s);
   release_clean(&r);
   terrain_clean(&t);
@@ -90,7 +103,7 @@ static int run(long nodes, int steps, const char *kernel)
 
 int main(int argc, char **argv)
 {
-  int steps = 10;
+  int steps = 10, repeat = 3, ph[2] = {1, 2}, nph = 2;
   const char *sizes = "100000,1000000", *kernel = "cubic";
   for (int a = 1; a < argc; ++a) {
     if (!strcmp(argv[a], "--threads") && a + 1 < argc) {
@@ -101,10 +114,17 @@ int main(int argc, char **argv)
 #endif
     } else if (!strcmp(argv[a], "--nodes") && a + 1 < argc) sizes = argv[++a];
     else if (!strcmp(argv[a], "--steps") && a + 1 < argc) steps = atoi(argv[++a]);
+    else if (!strcmp(argv[a], "--repeat") && a + 1 < argc) repeat = atoi(argv[++a]);
+    else if (!strcmp(argv[a], "--phases") && a + 1 < argc) {
+      const char *v = argv[++a];
+      nph = 0;
+      if (strchr(v, '1')) ph[nph++] = 1;
+      if (strchr(v, '2')) ph[nph++] = 2;
+    }
     else if (!strcmp(argv[a], "--kernel") && a + 1 < argc) kernel = argv[++a];
     else {
-      fprintf(stderr, "usage: sph_throughput [--threads N] [--nodes N[,N...]] [--steps S] "
-                      "[--kernel cubic|wendland]\n");
+      fprintf(stderr, "usage: sph_throughput [--threads N] [--nodes N[,N...]] [--phases 1|2|1,2] "
+                      "[--steps S] [--repeat R] [--kernel cubic|wendland]\n");
       return 2;
     }
   }
@@ -126,7 +146,7 @@ int main(int argc, char **argv)
       fprintf(stderr, "sph_throughput: bad --nodes list '%s'\n", sizes);
       return 2;
     }
-    st |= run(n, steps, kernel);
+    for (int q = 0; q < nph; ++q) st |= run(n, ph[q], steps, repeat < 1 ? 1 : repeat, kernel);
     p = *end == ',' ? end + 1 : end;
   }
   return st;

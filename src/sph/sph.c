@@ -13,7 +13,12 @@
  * gradW_IJ the mean of the kernel gradients with l_I and l_J (antisymmetric: momentum is conserved
  * pair by pair), plus (H_I / 2) grad(g_c) so that the sum is -g_c grad(H) also where g_c varies.
  * Time: basal stress over dt/2 (rheo_implicit_speed, with the deferred friction time of fv.c), RK4
- * over dt for the rest with the static friction lock in every stage, basal stress over dt/2. Walls
+ * over dt for the rest with the static friction lock in every stage, basal stress over dt/2.
+ * Two phases (set 0 solid, set 1 fluid; docs/sph.md "Two phases"): each set's own depth, the other
+ * set's depth at a node with the mean kernel, the pressure of each phase and the coupling terms of
+ * docs/model.md as antisymmetric pair forces, RK4 for those, then drag and basal stress implicit over
+ * dt by stiff_solve on pair parcels (conservative), then the positions by the trapezoidal rule.
+ * Consolidation at the solid nodes (consol.c), erosion into the nodes (erosion.c). Walls
  * reflect nodes and act through mirror images in every kernel sum; open edges and open cells remove
  * nodes. Every loop over nodes or cells is a gather: each iteration writes only its own node or
  * cell, and every sum is taken in an order fixed by the node numbering, so the result does not
@@ -25,9 +30,13 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "consol.h"
+#include "drag.h"
+#include "erosion.h"
 #include "kernel.h"
 #include "neighbours.h"
 #include "rheology.h"
+#include "stiff.h"
 
 #define SPH_G 9.81
 /* A node speed above this is taken as a sign of instability (m/s). */
@@ -64,8 +73,38 @@ struct sph_solver {
   sph_kernel_kind kernel_kind;
   double kappa, spacing, cfl, dt_max, h_dry, h_front, u_stop;
   int slope_correction, has_yield;
+  int curved;                 /* 0: the bed's curvature is exactly zero in every cell (a plane), so
+                               * grad(g_c) = 0 without sampling it (terrain_sample is bilinear in
+                               * the cell values: zero at every centre is zero everywhere) */
   rheo_params rheo;
   double rho_s, rho_w, n, rho, wsub;
+  /* two phases: set 0 solid, set 1 fluid (docs/sph.md "Two phases") */
+  int two;                    /* 1 in two-phase runs */
+  double r_ws;                /* rho_w / rho_s */
+  drag_params drag;
+  unsigned char *nset;        /* set of each node (0 in one-phase runs) */
+  double *Hx;                 /* depth of the other set at the node (kernel sum with images) */
+  double *dch, *bh, *brho, *bsig, *bgn; /* solid nodes: drag C H, basal point of the column */
+  double *nu, *nv;            /* new velocities of the drag step */
+  double vol0[2], out_set[2]; /* initial volume and outflow of each set */
+  double scale_w;             /* volume scale of the fluid set */
+  double *lS;                 /* the lengths of the last end-of-step sum (the drag step's bins) */
+  /* consolidation (docs/sph.md): the basal excess pressure carried by each solid node */
+  consol_params consol;
+  double cv;                  /* consolidation coefficient (m^2/s) */
+  double *pb;                 /* basal excess pore pressure of the node's column (Pa) */
+  double *hn0, *hs0;          /* column thickness H cos(theta) and own depth at the step start */
+  consol_columns *cols;       /* fd model: one column per solid node (node k: column k) */
+  consol_input *cin;
+  ptrdiff_t n_solid;          /* solid nodes (numbered 0 .. n_solid - 1) */
+  unsigned char *screen;      /* drainage screens per cell (copy of the terrain's), or NULL */
+  /* erosion (Hungr's law through src/common/erosion.c; docs/sph.md) */
+  erosion_params erosion;
+  double *erodible;           /* erodible depth left per cell (m), or NULL: no erosion */
+  double *ero_dz, *ero_f;     /* per cell: thickness eroded in this step, bulk volume per gridded
+                               * volume of each set (two values per cell) */
+  double eroded[2];           /* bulk volume eroded into each set (m^3) */
+  double bin_halfS, l_maxS;   /* and its bin reach */
   /* terrain: private copy, mirror lines and cos(theta) per cell */
   terrain bed;
   double *wall_w, *wall_e, *wall_s, *wall_n; /* x (or y) of the nearest wall face on each side */
@@ -92,10 +131,13 @@ struct sph_solver {
   double bin_half;            /* supports up to 2 bin_half are found through the bins; nodes with a
                                * longer support are on the large-node list */
   double *em, *el, *eil, *eg, *ezx, *ezy, *egx, *egy, *ecth, *eS;
+  unsigned char *eset;        /* set of the entry */
+  double *eh, *ex, *eP;       /* two phases, RK4 stage: own depth, other set's depth, P / h^2 */
   ptrdiff_t n_large;
   ptrdiff_t large[SPH_MAX_LARGE], large_bx[SPH_MAX_LARGE], large_by[SPH_MAX_LARGE];
   /* gridded output */
   double *out_h, *out_u, *out_v, *out_p;
+  double *out_hs, *out_hw, *out_n, *out_us, *out_vs, *out_uw, *out_vw; /* two phases */
   ptrdiff_t gi0, gi1, gj0, gj1; /* cells gridded last time (empty when gi1 < gi0) */
   int grid_valid;
   /* bookkeeping */
@@ -184,14 +226,17 @@ static inline sph__bedpt sph__bed_at(const sph_solver *s, double x, double y)
   b.zx = sph__bilinear(&s->bed.grid, s->cell_zx, x, y);
   b.zy = sph__bilinear(&s->bed.grid, s->cell_zy, x, y);
   if (s->slope_correction) {
-    terrain_point tp; /* the curvature, for grad(g_c) */
-    terrain_sample(&s->bed, x, y, &tp);
     double q = 1.0 + b.zx * b.zx + b.zy * b.zy;
     b.gc = SPH_G / q;
     b.cth = 1.0 / sqrt(q);
-    double c = -2.0 * SPH_G / (q * q);
-    b.gcx = c * (b.zx * tp.kxx + b.zy * tp.kxy);
-    b.gcy = c * (b.zx * tp.kxy + b.zy * tp.kyy);
+    b.gcx = b.gcy = 0.0;
+    if (s->curved) {
+      terrain_point tp; /* the curvature, for grad(g_c) */
+      terrain_sample(&s->bed, x, y, &tp);
+      double c = -2.0 * SPH_G / (q * q);
+      b.gcx = c * (b.zx * tp.kxx + b.zy * tp.kxy);
+      b.gcy = c * (b.zx * tp.kxy + b.zy * tp.kyy);
+    }
   } else {
     b.gc = SPH_G;
     b.cth = 1.0;
@@ -215,8 +260,29 @@ static inline double sph__friction_factor(const sph_solver *s, double h, double 
   if (h <= s->h_dry) return 0.0;
   double hn = h * cth;
   rheo_point pt = {hn, s->rho, 0.0, SPH_G * cth};
-  pt.sigma_eff = rheo_sigma_eff(s->rho_s, s->rho_w, s->n, pt.g_n, hn, p);
+  if (p < 0.0) /* over a drainage screen (sph__pratio) */
+    pt.sigma_eff = rheo_sigma_eff_screen(s->rho_s, s->rho_w, s->n, pt.g_n, hn);
+  else
+    pt.sigma_eff = rheo_sigma_eff(s->rho_s, s->rho_w, s->n, pt.g_n, hn, p);
   return rheo_horizontal_factor(&s->rheo, &pt, U, V, zx, zy, s->slope_correction, s->rho * hn, dt);
+}
+
+/* The pore-pressure argument of the basal point of node i: its ratio P, or -1 over a drainage
+ * screen, where the total basal pore pressure is zero and the grains carry the whole weight
+ * (rheo_sigma_eff_screen, as fv.c). */
+static inline double sph__pratio(const sph_solver *s, ptrdiff_t i)
+{
+  return s->screen && s->screen[s->cell[i]] ? -1.0 : s->P[i];
+}
+
+/* Submerged unit weight (1 - n)(rho_s - rho_w) g cos(theta) of the column of solid (or mixture)
+ * node i (Pa per m of slope-normal thickness), n its porosity: the fluid depth at the node over the
+ * column's in two phases, the release porosity in one phase. */
+static inline double sph__wsub(const sph_solver *s, ptrdiff_t i)
+{
+  const double H = s->H[i] + s->Hx[i];
+  const double n = s->two ? (H > 0.0 ? s->Hx[i] / H : 0.0) : s->n;
+  return (1.0 - n) * (s->rho_s - s->rho_w) * SPH_G * s->cth[i];
 }
 
 /* ---------------------------------------------------------------- accessors */
@@ -230,6 +296,8 @@ double sph_spacing(const sph_solver *s) { return s->spacing; }
 const double *sph_smoothing_lengths(const sph_solver *s) { return s->l; }
 double sph_volume_scale(const sph_solver *s) { return s->scale; }
 double sph_outflow(const sph_solver *s) { return s->outflow; }
+double sph_eroded_volume(const sph_solver *s) { return s->eroded[0] + s->eroded[1]; }
+const double *sph_bed(const sph_solver *s) { return s->bed.z; }
 double sph_node_steps(const sph_solver *s) { return s->node_steps; }
 double sph_rhs_evals(const sph_solver *s) { return s->rhs_evals; }
 double sph_pair_interactions(const sph_solver *s) { return s->pairs; }
@@ -243,8 +311,19 @@ static void sph__free_all(sph_solver *s)
                      &s->xs, &s->ys, &s->us, &s->vs, &s->kx, &s->ky, &s->ku, &s->kv, &s->ax, &s->ay,
                      &s->hs, &s->set, &s->out_pp, &s->em, &s->el, &s->eil, &s->eg, &s->ezx, &s->ezy,
                      &s->egx, &s->egy, &s->ecth, &s->eS, &s->out_h, &s->out_u, &s->out_v,
-                     &s->out_p};
+                     &s->out_p, &s->Hx, &s->dch, &s->bh, &s->brho, &s->bsig, &s->bgn,
+                     &s->nu, &s->nv, &s->eh, &s->ex, &s->eP, &s->out_hs, &s->out_hw, &s->out_n,
+                     &s->out_us, &s->out_vs, &s->out_uw, &s->out_vw, &s->lS,
+                     &s->pb, &s->hn0, &s->hs0};
   for (size_t k = 0; k < sizeof arrs / sizeof arrs[0]; ++k) free(*arrs[k]);
+  consol_columns_free(s->cols);
+  free(s->cin);
+  free(s->screen);
+  free(s->erodible);
+  free(s->ero_dz);
+  free(s->ero_f);
+  free(s->nset);
+  free(s->eset);
   free(s->act);
   free(s->active);
   free(s->cell);
@@ -349,6 +428,7 @@ static void sph__bin(sph_solver *s, const double *X, const double *Y)
       s->ecth[p] = b.cth;
       s->egx[p] = b.gcx;
       s->egy[p] = b.gcy;
+      s->eset[p] = s->nset[i];
     }
     /* large-node list in entry order (deterministic) */
     s->n_large = 0;
@@ -370,35 +450,108 @@ static void sph__bin(sph_solver *s, const double *X, const double *Y)
   }
 }
 
-/* Sums of one gather: depth, pressure force, pairs. */
+/* Kinds of kernel sum. One phase: SPH_D1 the depth (end of a step), SPH_F1 the depth and the
+ * pressure force together (an RK4 stage; P / H^2 = g_c / 2 needs no depth). Two phases (the
+ * pressure coefficients P / h^2 of the solid need both depths at both ends of a pair, so a stage
+ * takes two sums): SPH_D2 the own-set depth and the other set's depth at the node, SPH_F2 the
+ * pressure and coupling forces from the depths of the SPH_D2 sum. SPH_DRAG: the drag parcels of
+ * sph__drag (over the same pairs, mirror images included, as SPH_D2's other-set depth). */
+enum { SPH_D1 = 0, SPH_F1 = 1, SPH_D2 = 2, SPH_F2 = 3, SPH_DRAG = 4 };
+
+/* Sums of one gather: own-set depth, pressure force, d(l^2 H)/dl / l, the other set's depth with
+ * and without mirror images, pairs. */
 typedef struct {
-  double h, fx, fy, dl;
+  double h, fx, fy, dl, hx;
   long pairs;
 } sph__acc;
+
+/* What the gathering node brings to its pairs. */
+typedef struct {
+  double li, ili, gi, Pi, kc; /* length, 1/length, g_c, P/h^2 (SPH_F2), coupling factor (SPH_F2) */
+  int si;                     /* set */
+  ptrdiff_t id;               /* node (SPH_DRAG) */
+  double tau, Si;             /* SPH_DRAG: time of the implicit step, the other set's depth */
+} sph__who;
+
+static void sph__parcel(const sph_solver *s, ptrdiff_t i, ptrdiff_t k, double tau, double vs[2],
+                        double vw[2]);
 
 /* Contribution of entry q at offset (dx, dy) = P - x_q (P the gathering point: the node or one of
  * its mirror images; fsx, fsy = -1 flip the offset back to the node's frame for a mirror image). */
 SPH__HOT void sph__pair(const sph_solver *s, const sph_kernel *K, ptrdiff_t q, double dx,
-                             double dy, double r2, double li, double ili, double gi, double fsx,
-                             double fsy, int want_force, sph__acc *a)
+                        double dy, double r2, const sph__who *w, double fsx, double fsy, int mode,
+                        sph__acc *a)
 {
+  const double li = w->li;
   const double lj = s->el[q];
   const double lm = lj > li ? lj : li;
   if (!sph__inside(r2, lm)) return;
+  if (mode == SPH_DRAG && s->eset[q] == w->si) return;
   const double r = sqrt(r2);
-  double Wi = 0.0, Gi = 0.0, Wj, Gj;
-  if (sph__inside(r2, li)) sph_kernel_wg_inv(K, r, ili, &Wi, &Gi);
-  a->h += s->em[q] * Wi;
+  double Wi = 0.0, Gi = 0.0, Wj = 0.0, Gj = 0.0;
+  if (sph__inside(r2, li)) sph_kernel_wg_inv(K, r, w->ili, &Wi, &Gi);
   a->pairs++;
-  if (!want_force) {
+  if (mode == SPH_D1) {
+    a->h += s->em[q] * Wi;
     a->dl -= s->em[q] * Gi * r2;
     return;
   }
-  if (lj == li) Gj = Gi;
-  else if (sph__inside(r2, lj)) sph_kernel_wg_inv(K, r, s->eil[q], &Wj, &Gj);
-  else Gj = 0.0;
-  /* -m_J (P_I / H_I^2 + P_J / H_J^2) gradW_IJ, P / H^2 = g_c / 2, gradW_IJ = (G_i + G_j) / 2 d */
-  const double c = s->em[q] * 0.25 * (gi + s->eg[q]) * (Gi + Gj);
+  const int same = mode == SPH_F1 || s->eset[q] == w->si;
+  if (mode == SPH_D2 && same) {
+    a->h += s->em[q] * Wi;
+    a->dl -= s->em[q] * Gi * r2;
+    return;
+  }
+  if (lj == li) {
+    Wj = Wi;
+    Gj = Gi;
+  } else if (sph__inside(r2, lj)) {
+    sph_kernel_wg_inv(K, r, s->eil[q], &Wj, &Gj);
+  }
+  if (mode == SPH_D2) {
+    /* the other set's depth with the mean kernel W_IK = (W(r, l_I) + W(r, l_K)) / 2 */
+    a->hx += s->em[q] * (0.5 * (Wi + Wj));
+    return;
+  }
+  if (mode == SPH_DRAG) {
+    /* the parcel of this pair (an image's velocity mirrored); its share of the node: phi_IK =
+     * m_K W_IK / S_I for a solid node, psi_KI = m_I W_IK / S_K for a fluid node */
+    const double f = s->em[q] * (0.5 * (Wi + Wj)) / w->Si;
+    const ptrdiff_t j = s->nb.id[q];
+    double vs[2], vw[2];
+    if (w->si == 0) {
+      vs[0] = s->u[w->id];
+      vs[1] = s->v[w->id];
+      vw[0] = fsx * s->u[j];
+      vw[1] = fsy * s->v[j];
+      sph__parcel(s, w->id, j, w->tau, vs, vw);
+      a->fx += f * vs[0];
+      a->fy += f * vs[1];
+    } else {
+      vs[0] = fsx * s->u[j];
+      vs[1] = fsy * s->v[j];
+      vw[0] = s->u[w->id];
+      vw[1] = s->v[w->id];
+      sph__parcel(s, j, w->id, w->tau, vs, vw);
+      a->fx += f * vw[0];
+      a->fy += f * vw[1];
+    }
+    return;
+  }
+  double c;
+  if (mode == SPH_F1) {
+    /* -m_J (P_I / H_I^2 + P_J / H_J^2) gradW_IJ, P / H^2 = g_c / 2, gradW_IJ = (G_i + G_j) / 2 d */
+    a->h += s->em[q] * Wi;
+    c = s->em[q] * 0.25 * (w->gi + s->eg[q]) * (Gi + Gj);
+  } else if (same) {
+    /* seed 001 Eq. 14, first sum: -m_J (P_I / h_I^2 + P_J / h_J^2) gradW_IJ */
+    c = s->em[q] * (w->Pi + s->eP[q]) * (0.5 * (Gi + Gj));
+  } else {
+    /* coupling through the other set's depth: solid -r g_c grad(h_w), fluid -g_c grad(h_s)
+     * (docs/model.md), -kc m_K g_IK gradW_IK with the pair's mean g_c; antisymmetric in mass:
+     * rho_s m_I r = rho_w m_I, so the pair's forces cancel */
+    c = s->em[q] * w->kc * (0.5 * (w->gi + s->eg[q])) * (0.5 * (Gi + Gj));
+  }
   a->fx -= c * fsx * dx;
   a->fy -= c * fsy * dy;
 }
@@ -408,13 +561,12 @@ SPH__HOT void sph__pair(const sph_solver *s, const sph_kernel *K, ptrdiff_t q, d
  * bins. Entries on the wrong side of an active mirror
  * line (sx (x_q - lx) < 0, likewise y) are skipped: they lie behind the wall. */
 SPH__HOT void sph__scan(const sph_solver *s, const sph_kernel *K, double px, double py,
-                             double li, double gi, double fsx, double fsy, double lx, double sx,
-                             double ly, double sy, int want_force, sph__acc *a)
+                        const sph__who *w, double fsx, double fsy, double lx, double sx, double ly,
+                        double sy, int mode, sph__acc *a)
 {
-  const double ili = 1.0 / li;
   const sph_neigh *nb = &s->nb;
   ptrdiff_t bx0, bx1, by0, by1;
-  sph_neigh_range(nb, px, py, sph__max(2.0 * li, 2.0 * s->bin_half), &bx0, &bx1, &by0, &by1);
+  sph_neigh_range(nb, px, py, sph__max(2.0 * w->li, 2.0 * s->bin_half), &bx0, &bx1, &by0, &by1);
   for (ptrdiff_t by = by0; by <= by1; ++by) {
     const ptrdiff_t *st = nb->start + by * nb->nbx;
     for (ptrdiff_t q = st[bx0]; q < st[bx1 + 1]; ++q) {
@@ -422,7 +574,7 @@ SPH__HOT void sph__scan(const sph_solver *s, const sph_kernel *K, double px, dou
       double r2 = dx * dx + dy * dy;
       if (sx != 0.0 && sx * (nb->x[q] - lx) < 0.0) continue;
       if (sy != 0.0 && sy * (nb->y[q] - ly) < 0.0) continue;
-      sph__pair(s, K, q, dx, dy, r2, li, ili, gi, fsx, fsy, want_force, a);
+      sph__pair(s, K, q, dx, dy, r2, w, fsx, fsy, mode, a);
     }
   }
   for (ptrdiff_t k = 0; k < s->n_large; ++k) {
@@ -433,20 +585,30 @@ SPH__HOT void sph__scan(const sph_solver *s, const sph_kernel *K, double px, dou
     double dx = px - nb->x[q], dy = py - nb->y[q];
     if (sx != 0.0 && sx * (nb->x[q] - lx) < 0.0) continue;
     if (sy != 0.0 && sy * (nb->y[q] - ly) < 0.0) continue;
-    sph__pair(s, K, q, dx, dy, dx * dx + dy * dy, li, ili, gi, fsx, fsy, want_force, a);
+    sph__pair(s, K, q, dx, dy, dx * dx + dy * dy, w, fsx, fsy, mode, a);
   }
 }
 
 /* The whole gather of entry p: the node itself and its mirror images across the wall faces near
  * it (the nearest wall face west, east, south and north of its DEM cell along the cell's row and
  * column, when closer than the largest support), single and corner (x and y) images. */
-SPH__HOT sph__acc sph__gather(const sph_solver *s, const sph_kernel *K, ptrdiff_t p, int want_force)
+SPH__HOT sph__acc sph__gather(const sph_solver *s, const sph_kernel *K, ptrdiff_t p, int mode,
+                              double tau)
 {
   const sph_neigh *nb = &s->nb;
-  const double px = nb->x[p], py = nb->y[p], li = s->el[p], gi = s->eg[p];
+  const double px = nb->x[p], py = nb->y[p];
+  sph__who w = {s->el[p], s->eil[p], s->eg[p], 0.0, 0.0, 0, 0, 0.0, 0.0};
+  if (mode == SPH_D2 || mode == SPH_F2 || mode == SPH_DRAG) {
+    w.si = s->eset[p];
+    w.kc = w.si == 0 ? s->r_ws : 1.0;
+    if (mode == SPH_F2) w.Pi = s->eP[p];
+    w.id = nb->id[p];
+    w.tau = tau;
+    w.Si = s->Hx[w.id];
+  }
   const ptrdiff_t c = s->cell[nb->id[p]];
   const double reach = 2.0 * s->l_max;
-  sph__acc a = {0.0, 0.0, 0.0, 0.0, 0};
+  sph__acc a = {0.0, 0.0, 0.0, 0.0, 0.0, 0};
   /* active mirror lines: position, side of the fluid (+1: fluid at larger coordinate) */
   double lxs[2], sxs[2], lys[2], sys[2];
   int nxl = 0, nyl = 0;
@@ -455,67 +617,99 @@ SPH__HOT sph__acc sph__gather(const sph_solver *s, const sph_kernel *K, ptrdiff_
   if (py - s->wall_s[c] < reach) { lys[nyl] = s->wall_s[c]; sys[nyl++] = 1.0; }
   if (s->wall_n[c] - py < reach) { lys[nyl] = s->wall_n[c]; sys[nyl++] = -1.0; }
   if (nxl == 0 && nyl == 0) {
-    sph__scan(s, K, px, py, li, gi, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, want_force, &a);
+    sph__scan(s, K, px, py, &w, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, mode, &a);
     return a;
   }
   /* the node's own scan skips nodes behind its nearest walls (one constraint per axis) */
   double clx = nxl ? lxs[0] : 0.0, csx = nxl ? sxs[0] : 0.0;
   double cly = nyl ? lys[0] : 0.0, csy = nyl ? sys[0] : 0.0;
-  sph__scan(s, K, px, py, li, gi, 1.0, 1.0, clx, csx, cly, csy, want_force, &a);
+  sph__scan(s, K, px, py, &w, 1.0, 1.0, clx, csx, cly, csy, mode, &a);
   for (int ix = -1; ix < nxl; ++ix)
     for (int iy = -1; iy < nyl; ++iy) {
       if (ix < 0 && iy < 0) continue;
       double qx = ix >= 0 ? 2.0 * lxs[ix] - px : px, qy = iy >= 0 ? 2.0 * lys[iy] - py : py;
-      sph__scan(s, K, qx, qy, li, gi, ix >= 0 ? -1.0 : 1.0, iy >= 0 ? -1.0 : 1.0,
+      sph__scan(s, K, qx, qy, &w, ix >= 0 ? -1.0 : 1.0, iy >= 0 ? -1.0 : 1.0,
                 ix >= 0 ? lxs[ix] : clx, ix >= 0 ? sxs[ix] : csx, iy >= 0 ? lys[iy] : cly,
-                iy >= 0 ? sys[iy] : csy, want_force, &a);
+                iy >= 0 ? sys[iy] : csy, mode, &a);
     }
   return a;
 }
 
-/* Kernel sums of every entry. want_force = 0: depth only, stored as the node's depth H together
- * with the bed at the node (end of a step). want_force = 1: an RK4 stage: stage depth hs and
+/* P_I / h_I^2 of the symmetric pressure sum: fluid g_c / 2; solid (g_c / 2)(1 + (1 - r) h_w / h_s),
+ * the solid's own pressure g_c h_s^2 / 2 + (1 - r) g_c h_s h_w / 2 of docs/model.md over h_s^2. */
+static inline double sph__pcoef(const sph_solver *s, int set, double g, double h, double hx)
+{
+  if (set != 0 || !(h > 0.0)) return 0.5 * g;
+  return 0.5 * g * (1.0 + (1.0 - s->r_ws) * hx / h);
+}
+
+/* Kernel sums of every entry (mode above). SPH_D1 / SPH_D2 at the end of a step: depth (and the
+ * other set's depths) stored at the node with the bed at the node; SPH_D2 with dt > 0 is an RK4
+ * stage: depths and P / h^2 per entry, for the SPH_F2 sum. SPH_F1 / SPH_F2: stage depth hs and
  * acceleration (ax, ay) of the node with the static friction lock over dt. */
-SPH__HOT void sph__sums_k(sph_solver *s, const sph_kernel *K, int want_force, double dt)
+SPH__HOT void sph__sums_k(sph_solver *s, const sph_kernel *K, int mode, int stage, double dt)
 {
   const sph_neigh *nb = &s->nb;
   long pairs = 0;
 #pragma omp parallel for schedule(dynamic, 256) reduction(+ : pairs) if (s->n_act > SPH_OMP_MIN)
   for (ptrdiff_t p = 0; p < nb->n; ++p) {
     const ptrdiff_t i = nb->id[p];
-    sph__acc a = sph__gather(s, K, p, want_force);
+    sph__acc a = sph__gather(s, K, p, mode, 0.0);
     pairs += a.pairs;
-    if (!want_force) {
+    if (mode == SPH_D1 || mode == SPH_D2) {
+      if (stage) {
+        s->eh[p] = a.h;
+        s->ex[p] = a.hx;
+        s->eP[p] = sph__pcoef(s, s->eset[p], s->eg[p], a.h, a.hx);
+        continue;
+      }
       s->H[i] = a.h;
       s->dl[i] = a.dl;
+      s->Hx[i] = a.hx;
       s->gc[i] = s->eg[p];
       s->zx[i] = s->ezx[p];
       s->zy[i] = s->ezy[p];
       s->cth[i] = s->ecth[p];
       continue;
     }
-    /* -g_c grad(H) (pressure sum and variable-gravity term) - g_c grad(z_b) */
-    double ax = a.fx + 0.5 * a.h * s->egx[p] - s->eg[p] * s->ezx[p];
-    double ay = a.fy + 0.5 * a.h * s->egy[p] - s->eg[p] * s->ezy[p];
-    if (s->has_yield && s->us[i] == 0.0 && s->vs[i] == 0.0 &&
-        sph__friction_factor(s, a.h, s->ezx[p], s->ezy[p], s->ecth[p], s->P[i], dt * ax, dt * ay,
+    const double h = mode == SPH_F2 ? s->eh[p] : a.h, hx = mode == SPH_F2 ? s->ex[p] : 0.0;
+    (void)dt;
+    /* -g_c grad(H) (pressure sum and variable-gravity term, H = h_s + h_w in two phases: see
+     * docs/sph.md) - g_c grad(z_b) */
+    double ax = a.fx + 0.5 * (h + hx) * s->egx[p] - s->eg[p] * s->ezx[p];
+    double ay = a.fy + 0.5 * (h + hx) * s->egy[p] - s->eg[p] * s->ezy[p];
+    /* one phase: static friction lock. Two phases: none in the stages; the implicit drag and
+     * basal stress step holds the solid with the water's push included, and the trapezoidal
+     * position update keeps a held node where it is (sph__drag_step) */
+    if (mode == SPH_F1 && s->has_yield && s->us[i] == 0.0 && s->vs[i] == 0.0 &&
+        sph__friction_factor(s, h, s->ezx[p], s->ezy[p], s->ecth[p], sph__pratio(s, i), dt * ax, dt * ay,
                              dt) == 0.0)
       ax = ay = 0.0; /* at rest and held by the yield stress over this stage */
-    s->hs[i] = a.h;
+    s->hs[i] = h;
     s->ax[i] = ax;
     s->ay[i] = ay;
   }
   s->pairs += (double)pairs;
 }
 
+/* One instantiation per kernel table and kind of sum, so that both are constants inside. Stage
+ * sums (want_force): one-phase SPH_F1; two-phase SPH_D2 then SPH_F2. End of a step: SPH_D1 or
+ * SPH_D2 into the node arrays. */
+#define SPH__SUMS(KK)                                                                              \
+  do {                                                                                             \
+    const sph_kernel *K_ = &sph_kernel_table[KK];                                                  \
+    if (!s->two && want_force) sph__sums_k(s, K_, SPH_F1, 1, dt);                                  \
+    else if (!s->two) sph__sums_k(s, K_, SPH_D1, 0, dt);                                           \
+    else if (want_force) {                                                                         \
+      sph__sums_k(s, K_, SPH_D2, 1, dt);                                                           \
+      sph__sums_k(s, K_, SPH_F2, 1, dt);                                                           \
+    } else sph__sums_k(s, K_, SPH_D2, 0, dt);                                                      \
+  } while (0)
+
 static void sph__sums(sph_solver *s, int want_force, double dt)
 {
-  /* one instantiation per kernel table and kind of sum, so that both are constants inside */
-  const int wendland = s->kernel_kind == SPH_KERNEL_WENDLAND;
-  if (wendland && want_force) sph__sums_k(s, &sph_kernel_table[1], 1, dt);
-  else if (wendland) sph__sums_k(s, &sph_kernel_table[1], 0, dt);
-  else if (want_force) sph__sums_k(s, &sph_kernel_table[0], 1, dt);
-  else sph__sums_k(s, &sph_kernel_table[0], 0, dt);
+  if (s->kernel_kind == SPH_KERNEL_WENDLAND) SPH__SUMS(1);
+  else SPH__SUMS(0);
 }
 
 /* Bins, bed and depth at the current positions. */
@@ -524,6 +718,11 @@ static void sph__settle(sph_solver *s)
   sph__bin(s, s->x, s->y);
   sph__sums(s, 0, 0.0);
   s->grid_valid = 0;
+  if (s->two) { /* what the next drag step rebuilds its bins with */
+    memcpy(s->lS, s->l, (size_t)s->N * sizeof *s->l);
+    s->bin_halfS = s->bin_half;
+    s->l_maxS = s->l_max;
+  }
 }
 
 /* ---------------------------------------------------------------- set-up */
@@ -571,11 +770,27 @@ static void sph__wall_lines(sph_solver *s)
 ro_status sph_create(sph_solver **out, const ro_case *c, const terrain *t, const release *r)
 {
   *out = NULL;
-  if (c->solver.phases != 1)
-    return ro_error(RO_EUNSUPPORTED, "[solver] phases = %d: the SPH solver of this version solves "
-                    "the one-phase mixture only (phases = 1)", c->solver.phases);
+  if (c->solver.phases != 1 && c->solver.phases != 2)
+    return ro_error(RO_EINPUT, "[solver] phases = %d: allowed 1 or 2", c->solver.phases);
   ro_status st = rheo_check(&c->rheology);
   if (st != RO_OK) return st;
+  const int two = c->solver.phases == 2;
+  if (two) {
+    if (!(c->material.rho_w > 0.0) || !(c->material.rho_s > c->material.rho_w))
+      return ro_error(RO_EINPUT, "[material] rho_s = %g, rho_w = %g: a two-phase run needs "
+                      "rho_s > rho_w > 0", c->material.rho_s, c->material.rho_w);
+    if (c->drag.law != DRAG_NONE && (st = drag_check(&c->drag)) != RO_OK) return st;
+  }
+  double cv = c->consolidation.cv;
+  if (c->consolidation.model != CONSOL_NONE && !(cv > 0.0)) {
+    /* c_v = k_v k_w (seed 001 Eq. 7) with the permeability of the drag law at the release porosity
+     * (as fv.c) */
+    if (c->drag.law == DRAG_NONE)
+      return ro_error(RO_EINPUT, "[consolidation] cv = 0 asks for c_v = k_v k_w, but [drag] law = none "
+                      "gives no permeability k_w: set cv > 0 or a drag law");
+    cv = consol_cv(c->consolidation.k_v,
+                   drag_permeability(&c->drag, c->material.rho_s, c->material.rho_w, r->porosity));
+  }
   const sph_kernel *K = sph_kernel_get(c->sph.kernel);
   if (!K) return ro_error(RO_EINPUT, "[sph] kernel: unknown kernel %d", (int)c->sph.kernel);
   const ro_grid *g = &t->grid;
@@ -599,7 +814,13 @@ ro_status sph_create(sph_solver **out, const ro_case *c, const terrain *t, const
       ptrdiff_t j = sph__row(g, g->y0 + ((double)b + 0.5) * sp);
       if (i < 0 || j < 0 || i >= g->nx || j >= g->ny) continue;
       ptrdiff_t k = j * g->nx + i;
-      if (t->kind[k] == TERRAIN_INSIDE && r->depth[k] > 0.0) ++N;
+      if (t->kind[k] != TERRAIN_INSIDE || !(r->depth[k] > 0.0)) continue;
+      if (!two) {
+        ++N;
+        continue;
+      }
+      const double n_c = r->porosity_cell ? r->porosity_cell[k] : r->porosity;
+      N += (n_c < 1.0) + (n_c > 0.0); /* a solid node and a fluid node */
     }
   if (N == 0)
     return ro_error(RO_EINPUT, "[sph] spacing = %g m: no node of the lattice falls on a released "
@@ -622,6 +843,12 @@ ro_status sph_create(sph_solver **out, const ro_case *c, const terrain *t, const
   s->n = r->porosity;
   s->rho = (1.0 - s->n) * s->rho_s + s->n * s->rho_w;
   s->wsub = (1.0 - s->n) * (s->rho_s - s->rho_w) * SPH_G;
+  s->two = two;
+  s->r_ws = two ? s->rho_w / s->rho_s : 0.0;
+  s->drag = c->drag;
+  if (!two) s->drag.law = DRAG_NONE;
+  s->consol = c->consolidation;
+  s->cv = cv;
   s->N = N;
   s->n_act = N;
   s->gi1 = s->gj1 = -1;
@@ -636,20 +863,26 @@ ro_status sph_create(sph_solver **out, const ro_case *c, const terrain *t, const
   memcpy(s->bed.z, t->z, (size_t)nc * sizeof(double));
   memcpy(s->bed.kind, t->kind, (size_t)nc);
   double **cells[] = {&s->wall_w, &s->wall_e, &s->wall_s, &s->wall_n, &s->cell_cth,
-                      &s->cell_zx, &s->cell_zy, &s->out_h, &s->out_u, &s->out_v, &s->out_p};
+                      &s->cell_zx, &s->cell_zy, &s->out_h, &s->out_u, &s->out_v, &s->out_p,
+                      &s->out_hs, &s->out_hw, &s->out_n, &s->out_us, &s->out_vs, &s->out_uw,
+                      &s->out_vw};
   for (size_t k = 0; k < sizeof cells / sizeof cells[0]; ++k)
     if (!(*cells[k] = calloc((size_t)nc, sizeof(double)))) goto fail_mem;
   double **nodes[] = {&s->x, &s->y, &s->u, &s->v, &s->m, &s->P, &s->l, &s->H, &s->dl,
                       &s->gc, &s->zx, &s->zy, &s->cth, &s->tdef, &s->x0, &s->y0, &s->u0, &s->v0,
                       &s->xs, &s->ys, &s->us, &s->vs, &s->kx, &s->ky, &s->ku, &s->kv, &s->ax,
                       &s->ay, &s->hs, &s->set, &s->out_pp, &s->em, &s->el, &s->eil, &s->eg,
-                      &s->ezx, &s->ezy, &s->egx, &s->egy, &s->ecth, &s->eS};
+                      &s->ezx, &s->ezy, &s->egx, &s->egy, &s->ecth, &s->eS, &s->Hx,
+                      &s->dch, &s->bh, &s->brho, &s->bsig, &s->bgn, &s->nu, &s->nv, &s->eh,
+                      &s->ex, &s->eP, &s->lS, &s->pb, &s->hn0, &s->hs0};
   for (size_t k = 0; k < sizeof nodes / sizeof nodes[0]; ++k)
     if (!(*nodes[k] = calloc((size_t)N, sizeof(double)))) goto fail_mem;
   s->act = malloc((size_t)N * sizeof *s->act);
   s->cell = malloc((size_t)N * sizeof *s->cell);
   s->active = malloc((size_t)N);
-  if (!s->act || !s->cell || !s->active) goto fail_mem;
+  s->nset = calloc((size_t)N, 1);
+  s->eset = calloc((size_t)N, 1);
+  if (!s->act || !s->cell || !s->active || !s->nset || !s->eset) goto fail_mem;
   {
     /* bins: never smaller than a fraction of the lattice support, at most 4 per node */
     s->bin_floor = SPH_BIN_FLOOR * 2.0 * s->kappa * sp;
@@ -682,50 +915,131 @@ ro_status sph_create(sph_solver **out, const ro_case *c, const terrain *t, const
       }
     }
   s->h_front = sph__max(s->h_dry, 0.01 * hmax);
-
-  /* nodes: volume depth * sp^2 with the depth sampled bilinearly, then scaled to the release */
-  const double pr = sph__min(1.0, sph__max(0.0, r->pore_pressure));
-  ptrdiff_t n = 0;
-  double vsum = 0.0;
-  for (ptrdiff_t b = 0; b < nbl; ++b)
-    for (ptrdiff_t a = 0; a < na; ++a) {
-      double x = g->x0 + ((double)a + 0.5) * sp, y = g->y0 + ((double)b + 0.5) * sp;
-      ptrdiff_t i = sph__col(g, x), j = sph__row(g, y);
-      if (i < 0 || j < 0 || i >= g->nx || j >= g->ny) continue;
-      ptrdiff_t k = j * g->nx + i;
-      if (t->kind[k] != TERRAIN_INSIDE || !(r->depth[k] > 0.0)) continue;
-      s->x[n] = x;
-      s->y[n] = y;
-      s->m[n] = sph__bilinear(g, r->depth, x, y) * sp * sp;
-      s->P[n] = pr;
-      s->l[n] = s->kappa * sp;
-      s->cell[n] = k;
-      s->act[n] = n;
-      s->active[n] = 1;
-      vsum += s->m[n];
-      ++n;
-    }
-  s->scale = vsum > 0.0 ? r->volume / vsum : 1.0;
-  double v0 = 0.0;
-  ptrdiff_t kmax = 0;
-  for (ptrdiff_t k = 0; k < N; ++k) {
-    s->m[k] *= s->scale;
-    v0 += s->m[k];
-    if (s->m[k] > s->m[kmax]) kmax = k;
+  s->curved = c->erosion.law != EROSION_NONE; /* erosion reshapes the bed */
+  for (ptrdiff_t k = 0; k < nc && !s->curved; ++k) {
+    terrain_point tp;
+    terrain_sample(t, ro_grid_xc(g, k % g->nx), ro_grid_yc(g, k / g->nx), &tp);
+    s->curved = tp.kxx != 0.0 || tp.kxy != 0.0 || tp.kyy != 0.0;
   }
-  /* the rounding of the scaled volumes goes to the largest node (a relative change ~1e-16) */
-  s->m[kmax] += r->volume - v0;
-  v0 = 0.0;
-  for (ptrdiff_t k = 0; k < N; ++k) v0 += s->m[k];
-  s->volume0 = v0;
+
+  /* nodes: volume depth * sp^2 with the depth sampled bilinearly, then scaled to the release.
+   * Two phases: at each lattice point a solid node of volume (1 - n) depth sp^2 and a fluid node of
+   * volume n depth sp^2 (n the release porosity of the point's cell), solid nodes first; each set
+   * is scaled to its own release volume sum_c (1 - n_c) d_c dx dy, sum_c n_c d_c dx dy. */
+  const double pr = sph__min(1.0, sph__max(0.0, r->pore_pressure));
+  double vset[2] = {0.0, 0.0}; /* release volume of each set */
+  if (two) {
+    for (ptrdiff_t k = 0; k < nc; ++k)
+      if (t->kind[k] == TERRAIN_INSIDE && r->depth[k] > 0.0) {
+        const double n_c = r->porosity_cell ? r->porosity_cell[k] : r->porosity;
+        vset[0] += (1.0 - n_c) * r->depth[k];
+        vset[1] += n_c * r->depth[k];
+      }
+    vset[0] *= g->dx * g->dy;
+    vset[1] *= g->dx * g->dy;
+  } else {
+    vset[0] = r->volume;
+  }
+  ptrdiff_t n = 0;
+  double vsum[2] = {0.0, 0.0};
+  for (int set = 0; set <= two; ++set)
+    for (ptrdiff_t b = 0; b < nbl; ++b)
+      for (ptrdiff_t a = 0; a < na; ++a) {
+        double x = g->x0 + ((double)a + 0.5) * sp, y = g->y0 + ((double)b + 0.5) * sp;
+        ptrdiff_t i = sph__col(g, x), j = sph__row(g, y);
+        if (i < 0 || j < 0 || i >= g->nx || j >= g->ny) continue;
+        ptrdiff_t k = j * g->nx + i;
+        if (t->kind[k] != TERRAIN_INSIDE || !(r->depth[k] > 0.0)) continue;
+        double frac = 1.0;
+        if (two) {
+          const double n_c = r->porosity_cell ? r->porosity_cell[k] : r->porosity;
+          frac = set == 0 ? 1.0 - n_c : n_c;
+          if (!(frac > 0.0)) continue;
+        }
+        s->x[n] = x;
+        s->y[n] = y;
+        s->m[n] = frac * sph__bilinear(g, r->depth, x, y) * sp * sp;
+        s->P[n] = set == 0 ? pr : 0.0;
+        s->l[n] = s->kappa * sp;
+        s->cell[n] = k;
+        s->act[n] = n;
+        s->active[n] = 1;
+        s->nset[n] = (unsigned char)set;
+        s->set[n] = (double)set;
+        vsum[set] += s->m[n];
+        ++n;
+      }
+  for (int set = 0; set <= two; ++set) {
+    const double sc = vsum[set] > 0.0 ? vset[set] / vsum[set] : 1.0;
+    if (set == 0) s->scale = sc;
+    else s->scale_w = sc;
+    double v0 = 0.0;
+    ptrdiff_t kmax = -1;
+    for (ptrdiff_t k = 0; k < N; ++k) {
+      if (s->nset[k] != set) continue;
+      s->m[k] *= sc;
+      v0 += s->m[k];
+      if (kmax < 0 || s->m[k] > s->m[kmax]) kmax = k;
+    }
+    /* the rounding of the scaled volumes goes to the largest node (a relative change ~1e-16) */
+    if (kmax >= 0) s->m[kmax] += vset[set] - v0;
+    v0 = 0.0;
+    for (ptrdiff_t k = 0; k < N; ++k)
+      if (s->nset[k] == set) v0 += s->m[k];
+    s->vol0[set] = v0;
+  }
+  s->volume0 = s->vol0[0] + s->vol0[1];
 
   /* depth and smoothing length consistent with each other */
   s->l_max = s->kappa * sp;
   s->bin_half = s->l_max;
+  if (t->screen) {
+    if (!(s->screen = malloc((size_t)nc))) goto fail_mem;
+    memcpy(s->screen, t->screen, (size_t)nc);
+  }
+  s->erosion = c->erosion;
+  if (s->erosion.law != EROSION_NONE) {
+    if (!t->erodible) {
+      sph__free_all(s);
+      return ro_error(RO_EINPUT, "[erosion] law = %s: the terrain has no erodible depth",
+                      erosion_name(s->erosion.law));
+    }
+    s->erodible = malloc((size_t)nc * sizeof(double));
+    s->ero_dz = calloc((size_t)nc, sizeof(double));
+    s->ero_f = calloc(2 * (size_t)nc, sizeof(double));
+    if (!s->erodible || !s->ero_dz || !s->ero_f) goto fail_mem;
+    memcpy(s->erodible, t->erodible, (size_t)nc * sizeof(double));
+  }
   sph__settle(s);
   for (int it = 0; it < SPH_INIT_ITERATIONS; ++it) {
     sph__lengths(s);
     sph__settle(s);
+  }
+  s->n_solid = 0;
+  for (ptrdiff_t k = 0; k < N; ++k) s->n_solid += s->nset[k] == 0;
+  if (s->consol.model != CONSOL_NONE) {
+    /* carried as the basal excess pressure: P times the submerged weight of the node's column
+     * (fv.c's initial value), and the fd columns in the first mode cos(pi zeta / 2) (seed 001
+     * Eq. 19), drained at the base over a screen */
+    for (ptrdiff_t k = 0; k < s->n_solid; ++k)
+      s->pb[k] = s->P[k] * sph__wsub(s, k) * (s->H[k] + s->Hx[k]) * s->cth[k];
+    if (s->consol.model == CONSOL_FD) {
+      st = consol_columns_alloc(&s->cols, s->n_solid, c->consolidation.nz,
+                                c->consolidation.integrator, c->consolidation.rtol,
+                                c->consolidation.atol);
+      if (st != RO_OK) {
+        sph__free_all(s);
+        return st;
+      }
+      if (!(s->cin = calloc((size_t)s->n_solid, sizeof *s->cin))) goto fail_mem;
+      const ptrdiff_t nz = c->consolidation.nz;
+      for (ptrdiff_t k = 0; k < s->n_solid; ++k) {
+        double *col = consol_column(s->cols, k);
+        for (ptrdiff_t q = 0; q < nz; ++q)
+          col[q] = s->pb[k] * cos(0.5 * M_PI * (double)q / (double)(nz - 1));
+        if (s->screen && s->screen[s->cell[k]]) col[0] = s->pb[k] = 0.0;
+      }
+    }
   }
   *out = s;
   return RO_OK;
@@ -755,13 +1069,15 @@ static void sph__friction(sph_solver *s, double dt, int second)
       s->tdef[i] = dt; /* at rest: nothing to take yet */
       continue;
     }
-    double fac = sph__friction_factor(s, h, s->zx[i], s->zy[i], s->cth[i], s->P[i], s->u[i],
+    double fac = sph__friction_factor(s, h, s->zx[i], s->zy[i], s->cth[i], sph__pratio(s, i), s->u[i],
                                       s->v[i], tf);
     if (!second && fac == 0.0 && s->has_yield) {
       /* time the yield stress needed to stop the node (exact for Coulomb) */
       double hn = h * s->cth[i];
       rheo_point pt = {hn, s->rho, 0.0, SPH_G * s->cth[i]};
-      pt.sigma_eff = rheo_sigma_eff(s->rho_s, s->rho_w, s->n, pt.g_n, hn, s->P[i]);
+      pt.sigma_eff = sph__pratio(s, i) < 0.0
+                         ? rheo_sigma_eff_screen(s->rho_s, s->rho_w, s->n, pt.g_n, hn)
+                         : rheo_sigma_eff(s->rho_s, s->rho_w, s->n, pt.g_n, hn, s->P[i]);
       double ty = rheo_tau_yield(&s->rheo, &pt);
       double vb = sph__bed_speed(s, s->zx[i], s->zy[i], s->u[i], s->v[i]);
       double ts = ty > 0.0 ? vb * s->rho * hn / ty : 0.0;
@@ -772,7 +1088,186 @@ static void sph__friction(sph_solver *s, double dt, int second)
   }
 }
 
+/* ---------------------------------------------------------------- consolidation */
+
+/* Consolidation over dt at the end of a step (src/common/consol; docs/sph.md): the basal excess
+ * pressure of each solid (or mixture) node's column with the source rho'_d g_n Dh/Dt, Dh/Dt the
+ * column's thickness change following the node at constant porosity,
+ *   Dh/Dt = h_mid ln(H_s(t + dt) / H_s(t)) / dt   (H_s the node's own kernel-sum depth: -h div v),
+ * h_mid the mean of the slope-normal column thickness at both ends. The node is the material point:
+ * nothing is transported between nodes. Cosine mode: closed form (seed 001 Eqs. 15-25); fd: the
+ * node's column by consol_columns_advance, drained base over a screen. Then P = p_b / (rho'_d g_n h),
+ * clamped to [0, 1], for the basal stress (fv.c's ratio). */
+static ro_status sph__consolidation(sph_solver *s, double dt)
+{
+  const int fd = s->consol.model == CONSOL_FD;
+#pragma omp parallel for schedule(static) if (s->n_act > SPH_OMP_MIN)
+  for (ptrdiff_t k = 0; k < s->n_act; ++k) {
+    const ptrdiff_t i = s->act[k];
+    if (i >= s->n_solid) continue;
+    const double hn1 = (s->H[i] + s->Hx[i]) * s->cth[i], hm = 0.5 * (s->hn0[i] + hn1);
+    const int wet = s->H[i] > s->h_dry && s->hs0[i] > s->h_dry;
+    if (fd) s->cin[i].active = wet;
+    if (!wet) continue;
+    const double w = sph__wsub(s, i), dhdt = dt > 0.0 ? hm * log(s->H[i] / s->hs0[i]) / dt : 0.0;
+    if (fd) {
+      const double n = s->two ? s->Hx[i] / (s->H[i] + s->Hx[i]) : s->n;
+      s->cin[i] = (consol_input){.h = hm, .dhdt = dhdt, .dndt = 0.0, .rho_g = w,
+                                 .em = s->consol.e_m / (1.0 - n), .cv = 0.0,
+                                 .drained_base = s->screen ? s->screen[s->cell[i]] : 0, .active = 1};
+    } else {
+      s->pb[i] = consol_cosine_step(s->pb[i], consol_beta(s->cv, hm), w * dhdt, dt);
+    }
+  }
+  if (fd) {
+    /* nodes that left the domain keep their columns, inactive */
+    for (ptrdiff_t i = 0; i < s->n_solid; ++i)
+      if (!s->active[i]) s->cin[i].active = 0;
+    ro_status st = consol_columns_advance(s->cols, s->cin, s->cv, dt, NULL);
+    if (st != RO_OK) return st;
+  }
+#pragma omp parallel for schedule(static) if (s->n_act > SPH_OMP_MIN)
+  for (ptrdiff_t k = 0; k < s->n_act; ++k) {
+    const ptrdiff_t i = s->act[k];
+    if (i >= s->n_solid) continue;
+    if (fd && s->cin[i].active) s->pb[i] = consol_column(s->cols, i)[0];
+    const double wh = sph__wsub(s, i) * (s->H[i] + s->Hx[i]) * s->cth[i];
+    double r = wh > 0.0 ? s->pb[i] / wh : 0.0;
+    s->P[i] = r < 0.0 ? 0.0 : (r > 1.0 ? 1.0 : r);
+  }
+  return RO_OK;
+}
+
+/* ---------------------------------------------------------------- drag (two phases) */
+
+/* Drag between the sets and the basal stress on the solid, implicit over tau (docs/sph.md "Drag").
+ * Every pair (I solid, K fluid) within the mean kernel W_IK = (W(r, l_I) + W(r, l_K)) / 2 (mirror
+ * images included, as in the kernel sums) is a parcel: the fraction phi_IK = m_K W_IK / S_I of
+ * solid node I (S_I = sum_K m_K W_IK, the fluid depth at I of the end-of-step sum) and the
+ * fraction psi_KI = m_I W_IK / S_K of fluid node K (S_K = sum_I m_I W_IK, the solid depth at K).
+ * Per unit area of its solid part the parcel holds rho_s h_s of solid and rho_w h_s S_I / S_K of
+ * fluid (the ratio of its two masses); stiff_solve (src/common/stiff.c, fv.c's point solve)
+ * advances it over tau with the drag C H of node I and the basal stress of node I's column, the
+ * backward-Euler system of stiff.h. The parcel keeps its momentum (up to the basal stress on its
+ * solid), and each node takes the mass-weighted mean of its parcels: v_I = sum_K phi_IK v_s,IK,
+ * v_K = sum_I psi_KI v_w,IK. Both sides evaluate a parcel with the same numbers (this function,
+ * not inlined, on the same inputs), so the momentum the sets exchange cancels to round-off; with a
+ * mirror image the partner's velocity is mirrored, and the wall takes part as it does in the
+ * pressure. vs, vw: the solid's and the fluid's velocities in, the parcel's velocities out. */
+static __attribute__((noinline)) void sph__parcel(const sph_solver *s, ptrdiff_t i, ptrdiff_t k,
+                                                  double tau, double vs[2], double vw[2])
+{
+  if (s->H[i] <= s->h_dry) { /* a dry solid node is at rest (as a dry FV cell) */
+    vs[0] = vs[1] = 0.0;
+    return;
+  }
+  stiff_point c = {.m_s = s->rho_s * s->H[i], .zx = s->zx[i], .zy = s->zy[i], .cth = s->cth[i],
+                   .project = s->slope_correction};
+  /* k < 0: no fluid, the basal stress alone (also when a wall's mirror lines hide the pair from
+   * one of its ends, so that the partner's other-set depth holds no pair) */
+  if (k >= 0 && s->Hx[k] > 0.0) {
+    c.m_w = s->rho_w * s->H[i] * (s->Hx[i] / s->Hx[k]);
+    c.c_h = s->dch[i];
+  }
+  rheo_point b = {s->bh[i], s->brho[i], s->bsig[i], s->bgn[i]};
+  stiff_solve(&s->rheo, s->rheo.law != RHEO_NONE ? &b : NULL, &c, tau, vs, vw, 0);
+}
+
+/* The new velocity of entry p: the mean of its parcels (a solid node alone takes the basal stress
+ * alone; a fluid node without solid keeps its velocity). */
+SPH__HOT void sph__drag_node(const sph_solver *s, const sph_kernel *K, ptrdiff_t p, double tau,
+                             double out[2])
+{
+  const ptrdiff_t i = s->nb.id[p];
+  if (!(s->Hx[i] > 0.0)) {
+    double vs[2] = {s->u[i], s->v[i]}, vw[2] = {0.0, 0.0};
+    if (s->eset[p] == 0) sph__parcel(s, i, -1, tau, vs, vw);
+    out[0] = vs[0];
+    out[1] = vs[1];
+    return;
+  }
+  sph__acc a = sph__gather(s, K, p, SPH_DRAG, tau);
+  out[0] = a.fx;
+  out[1] = a.fy;
+}
+
+SPH__HOT void sph__drag_k(sph_solver *s, const sph_kernel *K, double tau)
+{
+  const sph_neigh *nb = &s->nb;
+  /* per solid node: drag per unit area C H and the basal point of its column */
+#pragma omp parallel for schedule(static) if (s->n_act > SPH_OMP_MIN)
+  for (ptrdiff_t k = 0; k < s->n_act; ++k) {
+    const ptrdiff_t i = s->act[k];
+    if (s->nset[i] != 0) continue;
+    const double hs = s->H[i], hw = s->Hx[i], H = hs + hw;
+    const double n = H > 0.0 ? hw / H : 0.0, Hn = H * s->cth[i];
+    s->dch[i] = s->drag.law != DRAG_NONE && hw > 0.0
+                    ? drag_coefficient(&s->drag, s->rho_s, s->rho_w, n) * H : 0.0;
+    s->bh[i] = Hn;
+    s->brho[i] = (1.0 - n) * s->rho_s + n * s->rho_w;
+    s->bgn[i] = SPH_G * s->cth[i];
+    s->bsig[i] = sph__pratio(s, i) < 0.0
+                     ? rheo_sigma_eff_screen(s->rho_s, s->rho_w, n, s->bgn[i], Hn) /* drained base */
+                     : rheo_sigma_eff(s->rho_s, s->rho_w, n, s->bgn[i], Hn, s->P[i]);
+  }
+#pragma omp parallel for schedule(dynamic, 256) if (s->n_act > SPH_OMP_MIN)
+  for (ptrdiff_t p = 0; p < nb->n; ++p) {
+    double o[2];
+    sph__drag_node(s, K, p, tau, o);
+    s->nu[nb->id[p]] = o[0];
+    s->nv[nb->id[p]] = o[1];
+  }
+#pragma omp parallel for schedule(static) if (s->n_act > SPH_OMP_MIN)
+  for (ptrdiff_t k = 0; k < s->n_act; ++k) {
+    const ptrdiff_t i = s->act[k];
+    s->u[i] = s->nu[i];
+    s->v[i] = s->nv[i];
+  }
+}
+
+/* Two phases: drag and basal stress over tau on the bins, lengths and depths of the last
+ * end-of-step sum (the positions have not moved since). Nothing to do without drag or basal
+ * stress. */
+static void sph__drag(sph_solver *s, double tau)
+{
+  if (s->drag.law == DRAG_NONE && s->rheo.law == RHEO_NONE) return;
+  if (s->kernel_kind == SPH_KERNEL_WENDLAND) sph__drag_k(s, &sph_kernel_table[1], tau);
+  else sph__drag_k(s, &sph_kernel_table[0], tau);
+}
+
+/* Two phases, after the RK4 step: the explicit velocity v* = the RK4 velocity (u, v) goes through
+ * the implicit drag and basal stress over the whole dt on the configuration at the start of the
+ * step (the bins, lengths and depths of the last end-of-step sum, rebuilt as they were, so that
+ * the parcel weights sum to one), v^{n+1} = I_dt(v*), and the nodes move with the trapezoidal rule
+ * x^{n+1} = x^n + dt (v^n + v^{n+1}) / 2. Backward Euler over dt gives the forced equilibrium of a
+ * stiff drag exactly (Darcy seepage through a solid held by friction), and the positions follow
+ * the velocities the drag leaves: moving the nodes with the free RK4 velocities would let the
+ * water drift by a dt^2 / 2 per step (g sin(theta) dt / 2 instead of the seepage velocity). A solid
+ * node held at rest (v^n = v^{n+1} = 0) does not move at all. */
+static void sph__drag_step(sph_solver *s, double dt)
+{
+  double *lnew = s->l;
+  const double bh = s->bin_half, lm = s->l_max;
+  s->l = s->lS;
+  s->bin_half = s->bin_halfS;
+  s->l_max = s->l_maxS;
+  sph__bin(s, s->x0, s->y0);
+  sph__drag(s, dt);
+  s->l = lnew;
+  s->bin_half = bh;
+  s->l_max = lm;
+  const double h2 = 0.5 * dt;
+#pragma omp parallel for schedule(static) if (s->n_act > SPH_OMP_MIN)
+  for (ptrdiff_t k = 0; k < s->n_act; ++k) {
+    ptrdiff_t i = s->act[k];
+    s->x[i] = s->x0[i] + h2 * (s->u0[i] + s->u[i]);
+    s->y[i] = s->y0[i] + h2 * (s->v0[i] + s->v[i]);
+  }
+}
+
 /* ---------------------------------------------------------------- time step */
+
+static int sph__erosion(sph_solver *s, double dt);
 
 /* Classical RK4 over dt for dx/dt = v, dv/dt = a(x) (+ the lock, which sees the stage velocity). */
 static void sph__rk4(sph_solver *s, double dt)
@@ -876,7 +1371,10 @@ static void sph__boundaries(sph_solver *s)
   for (ptrdiff_t k = 0; k < s->n_act; ++k) {
     ptrdiff_t i = s->act[k];
     if (s->active[i]) s->act[m++] = i;
-    else s->outflow += s->m[i];
+    else {
+      s->outflow += s->m[i];
+      s->out_set[s->nset[i]] += s->m[i];
+    }
   }
   s->n_act = m;
 }
@@ -897,7 +1395,7 @@ ro_status sph_step(sph_solver *s, double dt_limit, double *dt_taken)
 #pragma omp parallel for schedule(static) reduction(max : rate) if (s->n_act > SPH_OMP_MIN)
   for (ptrdiff_t k = 0; k < s->n_act; ++k) {
     ptrdiff_t i = s->act[k];
-    double r = (hypot(s->u[i], s->v[i]) + sqrt(s->gc[i] * s->H[i])) / s->l[i];
+    double r = (hypot(s->u[i], s->v[i]) + sqrt(s->gc[i] * (s->H[i] + s->Hx[i]))) / s->l[i];
     if (r > rate) rate = r;
   }
   double dt = rate > 0.0 ? s->cfl / rate : s->dt_max;
@@ -906,9 +1404,21 @@ ro_status sph_step(sph_solver *s, double dt_limit, double *dt_taken)
   s->node_steps += (double)s->n_act;
   s->rhs_evals += 4.0 * (double)s->n_act;
 
-  /* Strang splitting: basal stress dt/2, RK4 over dt, basal stress dt/2 */
-  sph__friction(s, 0.5 * dt, 0);
+  /* one phase: Strang splitting, basal stress dt/2, RK4 over dt, basal stress dt/2; two phases:
+   * RK4 over dt for the explicit velocity, then drag and basal stress implicit over dt, then the
+   * positions (sph__drag_step; docs/sph.md) */
+  /* erosion by Strang splitting around the step (as fv.c): dt/2 here, dt/2 at the end; it grows
+   * node volumes, so the depths (and the drag normalisers) are summed again */
+  if (s->erodible && sph__erosion(s, 0.5 * dt)) sph__settle(s);
+  if (s->consol.model != CONSOL_NONE)
+    for (ptrdiff_t k = 0; k < s->n_act; ++k) {
+      const ptrdiff_t i = s->act[k];
+      s->hn0[i] = (s->H[i] + s->Hx[i]) * s->cth[i];
+      s->hs0[i] = s->H[i];
+    }
+  if (!s->two) sph__friction(s, 0.5 * dt, 0);
   sph__rk4(s, dt);
+  if (s->two) sph__drag_step(s, dt);
   s->t += dt;
   s->steps++;
   *dt_taken = dt;
@@ -923,7 +1433,12 @@ ro_status sph_step(sph_solver *s, double dt_limit, double *dt_taken)
   sph__boundaries(s);
   if (s->n_act > 0) sph__settle(s);
   s->grid_valid = 0;
-  sph__friction(s, 0.5 * dt, 1);
+  if (s->erodible && s->n_act > 0 && sph__erosion(s, 0.5 * dt)) sph__settle(s);
+  if (s->consol.model != CONSOL_NONE) {
+    ro_status cst = sph__consolidation(s, dt);
+    if (cst != RO_OK) return cst;
+  }
+  if (!s->two) sph__friction(s, 0.5 * dt, 1);
 
   /* no NaN or runaway leaves a step unnoticed */
   for (ptrdiff_t k = 0; k < s->n_act; ++k) {
@@ -1019,6 +1534,9 @@ SPH__HOT void sph__grid_k(sph_solver *s, const sph_kernel *K)
     for (ptrdiff_t i = s->gi0; i <= s->gi1; ++i) {
       ptrdiff_t k = j * nx + i;
       s->out_h[k] = s->out_u[k] = s->out_v[k] = s->out_p[k] = 0.0;
+      if (s->two)
+        s->out_hs[k] = s->out_hw[k] = s->out_n[k] = s->out_us[k] = s->out_vs[k] = s->out_uw[k] =
+            s->out_vw[k] = 0.0;
     }
   s->gi0 = s->gj0 = 0;
   s->gi1 = s->gj1 = -1;
@@ -1057,6 +1575,7 @@ SPH__HOT void sph__grid_k(sph_solver *s, const sph_kernel *K)
   if (cj1 > g->ny - 1) cj1 = g->ny - 1;
   const double R = sph__max(2.0 * s->bin_half, 0.5 * hypot(g->dx, g->dy));
   const double cell_area = g->dx * g->dy;
+  const int consol = s->consol.model != CONSOL_NONE; /* grid the carried pressure itself */
 #pragma omp parallel for schedule(dynamic, 4) if (s->n_act > SPH_OMP_MIN)
   for (ptrdiff_t j = cj0; j <= cj1; ++j) {
     const double yc = ro_grid_yc(g, j);
@@ -1065,6 +1584,7 @@ SPH__HOT void sph__grid_k(sph_solver *s, const sph_kernel *K)
       if (s->bed.kind[k] != TERRAIN_INSIDE) continue;
       const double xc = ro_grid_xc(g, i);
       double vol = 0.0, mu = 0.0, mv = 0.0, mp = 0.0;
+      double vw = 0.0, mwu = 0.0, mwv = 0.0; /* two phases: the fluid set's part */
       ptrdiff_t bx0, bx1, by0, by1;
       sph_neigh_range(nb, xc, yc, R, &bx0, &bx1, &by0, &by1);
       for (int pass = 0; pass < 2; ++pass) {
@@ -1094,19 +1614,52 @@ SPH__HOT void sph__grid_k(sph_solver *s, const sph_kernel *K)
               if (s->cell[id] != k) continue;
               wq = s->em[q];
             }
+            if (s->eset[q]) {
+              vw += wq;
+              mwu += wq * s->u[id];
+              mwv += wq * s->v[id];
+              continue;
+            }
             vol += wq;
             mu += wq * s->u[id];
             mv += wq * s->v[id];
-            mp += wq * s->P[id];
+            mp += wq * (consol ? s->pb[id] : s->P[id]);
           }
         }
       }
-      const double h = vol / cell_area;
-      s->out_h[k] = h;
+      if (!s->two) {
+        const double h = vol / cell_area;
+        s->out_h[k] = h;
+        if (vol > 0.0) {
+          s->out_u[k] = mu / vol;
+          s->out_v[k] = mv / vol;
+          s->out_p[k] = consol ? mp / vol : (mp / vol) * s->wsub * h * s->cell_cth[k] * s->cell_cth[k];
+        }
+        continue;
+      }
+      /* two phases: each set's depth and velocity; the mass-weighted mixture velocity; porosity
+       * h_w / H; the basal excess pore pressure of the solid's P with the cell's porosity */
+      const double hs = vol / cell_area, hw = vw / cell_area, H = hs + hw;
+      s->out_h[k] = H;
+      s->out_hs[k] = hs;
+      s->out_hw[k] = hw;
       if (vol > 0.0) {
-        s->out_u[k] = mu / vol;
-        s->out_v[k] = mv / vol;
-        s->out_p[k] = (mp / vol) * s->wsub * h * s->cell_cth[k] * s->cell_cth[k];
+        s->out_us[k] = mu / vol;
+        s->out_vs[k] = mv / vol;
+      }
+      if (vw > 0.0) {
+        s->out_uw[k] = mwu / vw;
+        s->out_vw[k] = mwv / vw;
+      }
+      if (H > 0.0) {
+        const double ms = s->rho_s * vol, mw = s->rho_w * vw, n = hw / H;
+        s->out_n[k] = n;
+        s->out_u[k] = (s->rho_s * mu + s->rho_w * mwu) / (ms + mw);
+        s->out_v[k] = (s->rho_s * mv + s->rho_w * mwv) / (ms + mw);
+        if (vol > 0.0)
+          s->out_p[k] = consol ? mp / vol
+                               : (mp / vol) * (1.0 - n) * (s->rho_s - s->rho_w) * SPH_G * H *
+                                     s->cell_cth[k] * s->cell_cth[k];
       }
     }
   }
@@ -1127,6 +1680,113 @@ static void sph__grid(sph_solver *s)
   s->grid_valid = 1;
 }
 
+/* Erosion over dt (half a step, at both ends of a step; Hungr's law, src/common/erosion.c;
+ * docs/sph.md): on the
+ * gridded flow, each cell erodes dz = erosion_depth(E_s, H, |v|, dt, left) (H the gridded vertical
+ * depth, |v| the bed-tangent speed of the gridded velocity, the solid's in two phases, as fv.c),
+ * the bed and the erodible depth are lowered by dz, and the bulk volume dz dx dy joins the nodes
+ * that make up the cell, in proportion to their share of its gridded volume (the gridding's own
+ * weights): node I grows by m_I sum_c (w_cI / S_I) f_c, f_c = dz / h_c, so the nodes take exactly
+ * what the cells lost (round-off). Two phases: (1 - n_b) dz to the solid set and n_b dz to the fluid
+ * set by their own gridded depths (where a cell holds no fluid its share goes to the solid). The
+ * eroded material joins at rest: each node keeps its momentum (erosion_entrain). Returns 1 if
+ * anything was eroded. */
+static int sph__erosion(sph_solver *s, double dt)
+{
+  sph__grid(s);
+  const ro_grid *g = &s->bed.grid;
+  const ptrdiff_t nx = g->nx;
+  if (s->gi1 < s->gi0) return 0;
+#pragma omp parallel for schedule(static) if (s->n_act > SPH_OMP_MIN)
+  for (ptrdiff_t j = s->gj0; j <= s->gj1; ++j)
+    for (ptrdiff_t i = s->gi0; i <= s->gi1; ++i) {
+      const ptrdiff_t k = j * nx + i;
+      s->ero_dz[k] = s->ero_f[2 * k] = s->ero_f[2 * k + 1] = 0.0;
+      if (s->bed.kind[k] != TERRAIN_INSIDE || !(s->out_h[k] > s->h_dry)) continue;
+      const double U = s->two ? s->out_us[k] : s->out_u[k], V = s->two ? s->out_vs[k] : s->out_v[k];
+      const double speed = rheo_bed_speed(U, V, s->cell_zx[k], s->cell_zy[k], s->slope_correction);
+      const double dz = erosion_depth(&s->erosion, s->out_h[k], speed, dt, s->erodible[k]);
+      if (!(dz > 0.0)) continue;
+      s->erodible[k] = dz == s->erodible[k] ? 0.0 : s->erodible[k] - dz;
+      s->bed.z[k] -= dz;
+      s->ero_dz[k] = dz;
+      if (!s->two) {
+        s->ero_f[2 * k] = dz / s->out_h[k];
+        continue;
+      }
+      double dhs, dhw;
+      erosion_split(&s->erosion, dz, &dhs, &dhw);
+      if (s->out_hw[k] > 0.0 && s->out_hs[k] > 0.0) {
+        s->ero_f[2 * k] = dhs / s->out_hs[k];
+        s->ero_f[2 * k + 1] = dhw / s->out_hw[k];
+      } else if (s->out_hs[k] > 0.0) {
+        s->ero_f[2 * k] = dz / s->out_hs[k];
+      } else {
+        s->ero_f[2 * k + 1] = dz / s->out_hw[k];
+      }
+    }
+  /* each node's share, gathered over the cells of its support (the gridding's weights) */
+  const sph_neigh *nb = &s->nb;
+  const sph_kernel *K = &sph_kernel_table[s->kernel_kind == SPH_KERNEL_WENDLAND ? 1 : 0];
+#pragma omp parallel for schedule(dynamic, 256) if (s->n_act > SPH_OMP_MIN)
+  for (ptrdiff_t p = 0; p < nb->n; ++p) {
+    const ptrdiff_t id = nb->id[p], set = s->eset[p];
+    double f = 0.0;
+    if (s->eS[p] > 0.0) {
+      const double x = nb->x[p], y = nb->y[p], l = s->el[p];
+      ptrdiff_t i0 = (ptrdiff_t)floor((x - 2.0 * l - g->x0) / g->dx - 0.5);
+      ptrdiff_t i1 = (ptrdiff_t)ceil((x + 2.0 * l - g->x0) / g->dx - 0.5);
+      ptrdiff_t j0 = (ptrdiff_t)floor((y - 2.0 * l - g->y0) / g->dy - 0.5);
+      ptrdiff_t j1 = (ptrdiff_t)ceil((y + 2.0 * l - g->y0) / g->dy - 0.5);
+      if (i0 < s->gi0) i0 = s->gi0;
+      if (j0 < s->gj0) j0 = s->gj0;
+      if (i1 > s->gi1) i1 = s->gi1;
+      if (j1 > s->gj1) j1 = s->gj1;
+      for (ptrdiff_t j = j0; j <= j1; ++j)
+        for (ptrdiff_t i = i0; i <= i1; ++i) {
+          const ptrdiff_t k = j * nx + i;
+          const double fc = s->ero_f[2 * k + set];
+          if (fc == 0.0 || s->bed.kind[k] != TERRAIN_INSIDE) continue;
+          f += sph__grid_weight(s, K, p, ro_grid_xc(g, i), ro_grid_yc(g, j)) / s->eS[p] * fc;
+        }
+    } else {
+      const ptrdiff_t k = s->cell[id], ci = k % nx, cj = k / nx; /* all to its own cell */
+      if (ci >= s->gi0 && ci <= s->gi1 && cj >= s->gj0 && cj <= s->gj1) f = s->ero_f[2 * k + set];
+    }
+    s->nu[id] = f * s->m[id]; /* volume gained */
+  }
+  double gain[2] = {0.0, 0.0};
+  for (ptrdiff_t k = 0; k < s->n_act; ++k) { /* serial: a deterministic sum */
+    const ptrdiff_t i = s->act[k];
+    const double dm = s->nu[i];
+    if (!(dm > 0.0)) continue;
+    const double m1 = s->m[i] + dm, r = s->m[i] / m1;
+    s->u[i] *= r; /* the momentum m v is kept (erosion_entrain) */
+    s->v[i] *= r;
+    if (s->consol.model != CONSOL_NONE) s->hs0[i] /= r; /* growth is not compression */
+    s->m[i] = m1;
+    gain[s->nset[i]] += dm;
+  }
+  s->eroded[0] += gain[0];
+  s->eroded[1] += gain[1];
+  if (gain[0] == 0.0 && gain[1] == 0.0) return 0;
+  for (ptrdiff_t p = 0; p < nb->n; ++p) s->em[p] = s->m[nb->id[p]];
+  /* bed gradients of the region (and one cell around it) from the lowered bed */
+  const ptrdiff_t a0 = s->gi0 > 0 ? s->gi0 - 1 : 0, a1 = s->gi1 < nx - 1 ? s->gi1 + 1 : nx - 1;
+  const ptrdiff_t b0 = s->gj0 > 0 ? s->gj0 - 1 : 0, b1 = s->gj1 < g->ny - 1 ? s->gj1 + 1 : g->ny - 1;
+  for (ptrdiff_t j = b0; j <= b1; ++j)
+    for (ptrdiff_t i = a0; i <= a1; ++i) {
+      const ptrdiff_t k = j * nx + i;
+      double gx, gy;
+      terrain_cell_gradient(&s->bed, i, j, &gx, &gy);
+      s->cell_zx[k] = gx;
+      s->cell_zy[k] = gy;
+      s->cell_cth[k] = s->slope_correction ? 1.0 / sqrt(1.0 + gx * gx + gy * gy) : 1.0;
+    }
+  s->grid_valid = 0;
+  return 1;
+}
+
 void sph_frame(sph_solver *s, output_frame *fr)
 {
   sph__grid(s);
@@ -1135,6 +1795,15 @@ void sph_frame(sph_solver *s, output_frame *fr)
   fr->velocity_x = s->out_u;
   fr->velocity_y = s->out_v;
   fr->pore_pressure_base = s->out_p;
+  if (s->two) {
+    fr->depth_solid = s->out_hs;
+    fr->depth_fluid = s->out_hw;
+    fr->porosity = s->out_n;
+    fr->velocity_solid_x = s->out_us;
+    fr->velocity_solid_y = s->out_vs;
+    fr->velocity_fluid_x = s->out_uw;
+    fr->velocity_fluid_y = s->out_vw;
+  }
 }
 
 void sph_nodes(sph_solver *s, output_nodes *nd)
@@ -1142,7 +1811,16 @@ void sph_nodes(sph_solver *s, output_nodes *nd)
 #pragma omp parallel for schedule(static) if (s->n_act > SPH_OMP_MIN)
   for (ptrdiff_t k = 0; k < s->n_act; ++k) {
     ptrdiff_t i = s->act[k];
-    s->out_pp[i] = s->P[i] * s->wsub * s->H[i] * s->cth[i] * s->cth[i];
+    if (s->consol.model != CONSOL_NONE) {
+      s->out_pp[i] = s->nset[i] == 0 ? s->pb[i] : 0.0; /* the carried basal excess pressure */
+    } else if (!s->two) {
+      s->out_pp[i] = s->P[i] * s->wsub * s->H[i] * s->cth[i] * s->cth[i];
+    } else if (s->nset[i] == 0) { /* the solid's column: own depth plus the fluid's at the node */
+      const double H = s->H[i] + s->Hx[i], n = H > 0.0 ? s->Hx[i] / H : 0.0;
+      s->out_pp[i] = s->P[i] * (1.0 - n) * (s->rho_s - s->rho_w) * SPH_G * H * s->cth[i] * s->cth[i];
+    } else {
+      s->out_pp[i] = 0.0; /* fluid nodes carry no excess pore pressure of their own */
+    }
   }
   memset(nd, 0, sizeof *nd);
   nd->n = s->N;
@@ -1161,13 +1839,15 @@ void sph_diag(sph_solver *s, output_diag *d)
 {
   sph__grid(s);
   double vol = 0.0, ke = 0.0, hs = 0.0, hsum = 0.0, vmax = 0.0, front = -INFINITY;
+  double vset[2] = {0.0, 0.0};
   /* serial in node order: deterministic sums whatever the thread count */
   for (ptrdiff_t k = 0; k < s->n_act; ++k) {
     ptrdiff_t i = s->act[k];
     double m = s->m[i];
     vol += m;
+    vset[s->nset[i]] += m;
     double sp = sph__bed_speed(s, s->zx[i], s->zy[i], s->u[i], s->v[i]);
-    ke += 0.5 * m * sp * sp;
+    ke += 0.5 * m * sp * sp * (!s->two ? s->rho : s->nset[i] ? s->rho_w : s->rho_s);
     if (sp > s->u_stop) {
       hs += m * sp;
       hsum += m;
@@ -1183,10 +1863,25 @@ void sph_diag(sph_solver *s, output_diag *d)
       }
   memset(d, 0, sizeof *d);
   d->volume = vol;
-  d->volume_solid = (1.0 - s->n) * vol;
-  d->volume_fluid = s->n * vol;
-  d->mass_error = s->volume0 > 0.0 ? (vol - (s->volume0 - s->outflow)) / s->volume0 : 0.0;
-  d->kinetic_energy = s->rho * ke;
+  if (!s->two) {
+    d->volume_solid = (1.0 - s->n) * vol;
+    d->volume_fluid = s->n * vol;
+    d->mass_error =
+        s->volume0 > 0.0 ? (vol - (s->volume0 - s->outflow + s->eroded[0])) / s->volume0 : 0.0;
+  } else {
+    d->volume_solid = vset[0];
+    d->volume_fluid = vset[1];
+    /* the larger of the two sets' relative mass balance errors (as fv_diag) */
+    double worst = 0.0;
+    for (int a = 0; a < 2; ++a) {
+      const double e = s->vol0[a] > 0.0
+                           ? (vset[a] - (s->vol0[a] - s->out_set[a] + s->eroded[a])) / s->vol0[a]
+                           : 0.0;
+      if (fabs(e) > fabs(worst)) worst = e;
+    }
+    d->mass_error = worst;
+  }
+  d->kinetic_energy = ke;
   d->front_position = isfinite(front) ? front : 0.0;
   d->mean_speed = hsum > 0.0 ? hs / hsum : 0.0;
   d->max_speed = vmax;

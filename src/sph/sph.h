@@ -1,11 +1,16 @@
-/* sph.h -- depth-integrated SPH node-set solver (seed 001 Eqs. 11-14, seed 003 Eqs. 1-2).
+/* sph.h -- depth-integrated SPH node-set solver (seed 001 Eqs. 11-14 and Fig. 2, seed 003 Eqs. 1-2).
  *
- * One-phase (mixture) in this version: the same equations, frame, basal stress and physics layer as
- * the finite-volume solver (docs/model.md), discretised on a set of nodes that carry a fictitious
- * volume m, get their depth from the kernel sum H_I = sum_J m_J W(x_I - x_J, l_I) and move with the
- * flow (RK4 in time, basal stress by implicit Strang splitting, static friction lock). The fields are
- * handed to the output module on the DEM grid by a volume-conserving kernel interpolation, so a
- * benchmark can subtract an SPH run from an FV run. docs/sph.md states the discrete equations. */
+ * One phase (mixture) or two phases (a solid and a fluid node set, each with its own depth and
+ * velocity, coupled by the pressure terms and an implicit, conservative drag): the same equations,
+ * frame, basal stress and physics layer as the finite-volume solver (docs/model.md), discretised on
+ * sets of nodes that carry a fictitious volume m, get their depth from the kernel sum
+ * H_I = sum_J m_J W(x_I - x_J, l_I) over their own set and move with the flow (RK4 in time; basal
+ * stress by implicit Strang splitting with a static friction lock in one phase, drag and basal
+ * stress by an implicit step of stiff_solve over pair parcels in two). Consolidation (cosine mode or
+ * FD columns) is carried by the solid nodes, drainage screens drain them, erosion grows them. The
+ * fields are handed to the output module on the DEM grid by a volume-conserving kernel
+ * interpolation, so a benchmark can subtract an SPH run from an FV run. docs/sph.md states the
+ * discrete equations. */
 #ifndef RUNOUT_SPH_H
 #define RUNOUT_SPH_H
 
@@ -66,6 +71,12 @@ double sph_volume_scale(const sph_solver *s);
 
 /* Volume that left through open edges and open cells so far (m^3). */
 double sph_outflow(const sph_solver *s);
+
+/* Bulk volume eroded from the bed into the nodes so far (m^3; Hungr's law, docs/sph.md). */
+double sph_eroded_volume(const sph_solver *s);
+
+/* Bed elevation per cell (m; lowered by erosion), the solver's private copy. */
+const double *sph_bed(const sph_solver *s);
 
 /* Work counters for throughput benchmarks: node steps (active nodes summed over the steps),
  * right-hand-side evaluations of one node (4 per node step), pair interactions evaluated (node
