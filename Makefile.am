@@ -89,13 +89,10 @@ benchmarks_sph_throughput_sph_throughput_LDADD = src/librunout.la $(RO_LIBS)
 
 BENCH_OUT = benchmarks-out
 
-# every benchmark's run.py through benchmarks/run_all.py (summary table, numbers for the paper), then
-# the throughput programs with the build flags
+# every benchmark's run.py through benchmarks/run_all.py (summary table, numbers for the paper; the
+# throughput benchmark runs the programs below with 1 and 2 threads and prints the build flags)
 benchmarks: $(EXTRA_PROGRAMS) runout$(EXEEXT)
 	$(PYTHON3) $(srcdir)/benchmarks/run_all.py --runout ./runout$(EXEEXT) --build . --out $(BENCH_OUT)
-	@echo "FV throughput (CFLAGS: $(CFLAGS) $(OPENMP_CFLAGS)):"
-	@for t in 1 2; do ./benchmarks/fv-throughput/fv_throughput --threads $$t || exit 1; done
-	@echo "SPH throughput (CFLAGS: $(CFLAGS) $(OPENMP_CFLAGS)):"; for t in 1 2; do ./benchmarks/sph-throughput/sph_throughput --threads $$t || exit 1; done
 
 # the reduced set for CI (under 5 minutes)
 benchmarks-quick: $(EXTRA_PROGRAMS) runout$(EXEEXT)
@@ -105,7 +102,8 @@ AM_TESTS_ENVIRONMENT = RUNOUT='$(abs_top_builddir)/runout$(EXEEXT)'; export RUNO
 	RO_TEST_DATA='$(abs_top_srcdir)/tests/data'; export RO_TEST_DATA; OMP_NUM_THREADS=2; export OMP_NUM_THREADS;
 
 EXTRA_DIST = tests/test_cli.sh tests/data docs benchmarks/bench.py benchmarks/run_all.py benchmarks/fieldcases.am benchmarks/consolidation/local.am paper/paper.am benchmarks/seed000 \
-	benchmarks/verification/run.py benchmarks/verification/README.md scripts/install-deps scripts/runout-plot.in .ci/run README.md
+	benchmarks/verification/run.py benchmarks/verification/README.md \
+	benchmarks/throughput/run.py benchmarks/throughput/README.md scripts/install-deps scripts/runout-plot.in .ci/run README.md
 CLEANFILES = tests/*.nc tests/*.csv $(EXTRA_PROGRAMS)
 
 clean-local:

@@ -58,13 +58,14 @@ def row(benchmark, key, metric, reference, fv=None, sph=None, tolerance="", ok=N
 
 
 def write_summary(out, rows):
-    """Write OUT/summary.csv, print the rows; returns 0 if no row failed, 1 otherwise."""
+    """Write OUT/summary.csv, print the rows; returns 0 (a run.py that completes exits 0: FAIL rows
+    are results, which run_all.py counts; a crash exits non-zero)."""
     with open(os.path.join(out, "summary.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=SUMMARY_FIELDS)
         w.writeheader()
         w.writerows(rows)
     print_table(rows)
-    return 1 if any(r["pass"] == "FAIL" for r in rows) else 0
+    return 0
 
 
 def print_table(rows, file=sys.stdout):

@@ -4,6 +4,10 @@
 of each, writes OUT/summary.csv and, for the paper, OUT/summary.tex (the table) and OUT/numbers.tex
 (every number of every row as \\rn{BENCH/KEY/fv|sph|ref}).
 
+Exit status: 1 if a benchmark did not complete (its run.py failed or wrote no summary); with --quick
+(the regression set of CI) also 1 if a summary row FAILs. The full set reports FAIL rows in the table
+(a field analogue that does not reproduce an observation is a result, not a broken build) and exits 0.
+
     run_all.py --runout PATH --build DIR --out DIR [--quick] [--only NAME,...]
 """
 import argparse, csv, os, subprocess, sys, time
@@ -14,7 +18,7 @@ import bench  # noqa: E402
 
 # name, in the quick set?
 BENCHMARKS = [("verification", True), ("channel", True), ("consolidation", True), ("seed000", True),
-              ("aberfan", False), ("johnsons-landing", False)]
+              ("aberfan", False), ("johnsons-landing", False), ("throughput", True)]
 
 
 def tex_escape(s):
@@ -65,10 +69,13 @@ def main():
                "--build", os.path.abspath(a.build)] + (["--quick"] if a.quick else [])
         print("==> %s" % name, flush=True)
         t0 = time.time()
+        summ = os.path.join(out, "summary.csv")
+        if os.path.exists(summ):
+            os.remove(summ)  # a stale summary must not stand in for a failed run
         rc = subprocess.run(cmd).returncode
         times.append((name, time.time() - t0))
         try:
-            with open(os.path.join(out, "summary.csv"), newline="") as f:
+            with open(summ, newline="") as f:
                 rows += list(csv.DictReader(f))
         except OSError:
             rc = rc or 1
@@ -85,10 +92,13 @@ def main():
     bench.print_table(rows)
     print("\nwall time: " + ", ".join("%s %.0f s" % t for t in times) + "; total %.0f s (%.1f min)"
           % (total, total / 60))
+    nfail = sum(r["pass"] == "FAIL" for r in rows)
+    npass = sum(r["pass"] == "pass" for r in rows)
+    print("rows: %d pass, %d FAIL, %d informative" % (npass, nfail, len(rows) - npass - nfail))
     if failed:
-        print("FAILED: " + ", ".join(failed))
+        print("did not complete: " + ", ".join(failed))
         return 1
-    return 0
+    return 1 if (a.quick and nfail) else 0
 
 
 if __name__ == "__main__":
