@@ -404,9 +404,11 @@ static void t_moving_column(void **state)
 
 /* ---------------------------------------------------------------- thin column -------------- */
 
-/* h = 1 cm, c_v = 0.1 m^2/s, dt = 1 s: FTCS needs 888 889 substeps (over the limit), CVODE takes a
- * few dozen steps to the steady state p = S h^2 / (2 c_v) (1 - zeta^2), which the finite differences
- * represent exactly (quadratic). */
+/* h = 1 cm, c_v = 0.1 m^2/s, dt = 1 s: CVODE takes a few dozen steps to the steady state
+ * p = S h^2 / (2 c_v) (1 - zeta^2), which the finite differences represent exactly (quadratic); FTCS,
+ * which would need 888 889 substeps, recognises a column drained within the step and writes the
+ * steady state in closed form; with dt = 0.01 s it sub-cycles to it; with nz = 101 it is over the
+ * substep limit and says so. */
 static void t_thin_column(void **state)
 {
   (void)state;
@@ -433,32 +435,47 @@ static void t_thin_column(void **state)
          st.cvode_steps, st.cvode_rhs, st.cvode_jac, 1e3 * (t1 - t0), p[0], A);
   assert_true(st.cvode_steps < 300);
 
-  /* FTCS: over the substep limit -> RO_ESOLVER naming the column and suggesting cvode; unchanged */
+  /* FTCS: c_v dt / h^2 = 1000, drained within the step: the closed-form steady state, no substeps */
+  assert_int_equal(consol_columns_advance(ft_cols, &in, cv, dt, &st), RO_OK);
+  assert_int_equal(st.ftcs_substeps, 0);
+  p = consol_column(ft_cols, 0);
+  for (ptrdiff_t k = 0; k < nz; ++k) {
+    double zeta = (double)k / (double)(nz - 1);
+    assert_close(p[k], A * (1.0 - zeta * zeta), 1e-12, 1e-12 * A);
+  }
+
+  /* c_v dt / h^2 = 10 (not yet steady to round-off): FTCS sub-cycles under its stability limit and
+   * lands on the steady state within the slowest mode's exp(-pi^2/4 * 10) = 2e-11 */
+  for (ptrdiff_t k = 0; k < nz; ++k) consol_column(ft_cols, 0)[k] = 100.0;
+  t0 = now();
+  assert_int_equal(consol_columns_advance(ft_cols, &in, cv, 0.01, &st), RO_OK);
+  t1 = now();
+  double dts = 0.5 * (h * 0.05) * (h * 0.05) / cv;
+  assert_int_equal(st.ftcs_substeps, (long)ceil(0.01 / (0.9 * dts)));
+  printf("  thin column: FTCS %ld substeps, %.2f ms\n", st.ftcs_substeps, 1e3 * (t1 - t0));
+  p = consol_column(ft_cols, 0);
+  for (ptrdiff_t k = 0; k < nz; ++k) {
+    double zeta = (double)k / (double)(nz - 1);
+    assert_close(p[k], A * (1.0 - zeta * zeta), 1e-6, 1e-6 * A);
+  }
+
+  /* FTCS over the substep limit (nz = 101, c_v dt / h^2 = 10: 2.2e6 substeps) -> RO_ESOLVER naming
+   * the column and suggesting cvode; nothing changed */
+  consol_columns *fine = NULL;
+  assert_int_equal(consol_columns_alloc(&fine, 1, 101, CONSOL_FTCS, 0, 0), RO_OK);
+  for (ptrdiff_t k = 0; k < 101; ++k) consol_column(fine, 0)[k] = 100.0;
   ro_clear_error();
-  assert_int_equal(consol_columns_advance(ft_cols, &in, cv, dt, &st), RO_ESOLVER);
+  assert_int_equal(consol_columns_advance(fine, &in, cv, 0.01, &st), RO_ESOLVER);
   const char *msg = ro_last_error();
   printf("  FTCS error: %s\n", msg);
   assert_non_null(strstr(msg, "column 0"));
   assert_non_null(strstr(msg, "h = 0.01 m"));
   assert_non_null(strstr(msg, "c_v = 0.1 m^2/s"));
-  assert_non_null(strstr(msg, "dt = 1 s"));
+  assert_non_null(strstr(msg, "dt = 0.01 s"));
   assert_non_null(strstr(msg, "100000"));
   assert_non_null(strstr(msg, "integrator = cvode"));
-  assert_close(consol_column(ft_cols, 0)[0], 100.0, 0, 0);
-
-  /* with the limit raised FTCS sub-cycles under its stability limit and stays stable too */
-  consol_columns_set_limits(ft_cols, 1000000, 0);
-  t0 = now();
-  assert_int_equal(consol_columns_advance(ft_cols, &in, cv, dt, &st), RO_OK);
-  t1 = now();
-  double dts = 0.5 * (h * 0.05) * (h * 0.05) / cv;
-  assert_int_equal(st.ftcs_substeps, (long)ceil(dt / (0.9 * dts)));
-  printf("  thin column: FTCS %ld substeps, %.2f ms\n", st.ftcs_substeps, 1e3 * (t1 - t0));
-  p = consol_column(ft_cols, 0);
-  for (ptrdiff_t k = 0; k < nz; ++k) {
-    double zeta = (double)k / (double)(nz - 1);
-    assert_close(p[k], A * (1.0 - zeta * zeta), 1e-6, 1e-8);
-  }
+  assert_close(consol_column(fine, 0)[0], 100.0, 0, 0);
+  consol_columns_free(fine);
   consol_columns_free(cv_cols);
   consol_columns_free(ft_cols);
 }
@@ -622,19 +639,22 @@ static void t_errors(void **state)
   consol_columns_free(NULL);
 }
 
-/* The liquefaction cap against the bound written out: values above rho'_d g h (1 - zeta) come down
- * to it, the others are untouched, the count is right. */
+/* The liquefaction cap against the bound written out: a column whose basal value exceeds
+ * rho'_d g h is scaled down to it, shape kept; one at or under it is untouched. */
 static void t_liquefaction_cap(void **state)
 {
   (void)state;
-  double p[5] = {1.2e4, 0.5e4, 0.9e4, 0.1e4, 3.0};
-  const double w = 1.0e4; /* rho'_d g h (Pa); bounds 1e4, 7.5e3, 5e3, 2.5e3, 0 */
-  assert_int_equal(consol_liquefaction_cap(p, 5, w), 3);
-  assert_close(p[0], 1.0e4, 0.0, 0.0);
-  assert_close(p[1], 0.5e4, 0.0, 0.0);
-  assert_close(p[2], 0.5e4, 1e-15, 0.0);
-  assert_close(p[3], 0.1e4, 0.0, 0.0);
-  assert_close(p[4], 0.0, 0.0, 1e-12);
+  double p[5] = {1.2e4, 1.0e4, 0.6e4, 0.3e4, 0.0};
+  const double w = 1.0e4; /* rho'_d g h (Pa) */
+  assert_int_equal(consol_liquefaction_cap(p, 5, w), 1);
+  assert_true(p[0] == 1.0e4);
+  assert_close(p[1], 1.0e4 / 1.2, 1e-15, 0.0);
+  assert_close(p[2], 0.6e4 / 1.2, 1e-15, 0.0);
+  assert_close(p[3], 0.3e4 / 1.2, 1e-15, 0.0);
+  assert_true(p[4] == 0.0);
+  double q[3] = {1.0e4, 1.1e4, 0.5e4}; /* basal value at the bound: nothing to do */
+  assert_int_equal(consol_liquefaction_cap(q, 3, w), 0);
+  assert_true(q[0] == 1.0e4 && q[1] == 1.1e4 && q[2] == 0.5e4);
 }
 
 int main(void)

@@ -636,6 +636,41 @@ static void t_consolidation_cosine(void **state)
                       8e8 * 1e-4 / (1000.0 * G), 0.5);
 }
 
+/* A nearly liquefied mass (P = 0.9) spreading down a 25 degree plane onto the flat with FD columns: the
+ * basal excess pore pressure never exceeds the effective overburden (1 - n)(rho_s - rho_w) g H cos^2
+ * (seed 001 Eq. 5 with sigma' >= 0; bounded here by cos = 1), although columns of different thickness
+ * are mixed at every face (consol_liquefaction_cap) and the spreading front thins. */
+static void t_liquefaction_bound(void **state)
+{
+  (void)state;
+  const char *text =
+      "[terrain]\ntype = plane_flat\nslope_deg = 25\nslope_length = 40\nnx = 100\nny = 40\ndx = 1\n"
+      "z0 = 30\nboundary = wall\n"
+      "[release]\ntype = ellipse\nxc = 12\nyc = 20\nrx = 8\nry = 6\ndepth = 3\nporosity = 0.4\n"
+      "pore_pressure = 0.9\n[material]\nrho_s = 2000\nrho_w = 1000\n"
+      "[rheology]\nlaw = coulomb\ntan_phi = 0.5\n"
+      "[consolidation]\nmodel = fd\ncv = 1e-4\nnz = 11\n";
+  sim s;
+  sim_open(&s, text);
+  sim_start(&s);
+  double worst = 0.0;
+  for (int f = 1; f <= 10; ++f) {
+    sim_run(&s, (double)f);
+    output_frame fr;
+    fv_frame(s.fv, &fr);
+    for (ptrdiff_t k = 0; k < 100 * 40; ++k)
+      if (fr.depth[k] > 1e-3)
+        worst = fmax(worst, fr.pore_pressure_base[k] / (0.6 * 1000.0 * G * fr.depth[k]));
+  }
+  output_diag d;
+  fv_diag(s.fv, &d);
+  print_message("liquefaction bound: largest p_b / (rho'_d g H) over 10 s %.6f, mass error %.1e"
+                "\n", worst, d.mass_error);
+  assert_true(worst <= 1.0 + 1e-12);
+  assert_true(worst > 0.5); /* the pressure is there and near the bound */
+  sim_close(&s);
+}
+
 /* ------------------------------------------------------------------ conservation, threads */
 
 static const char *spread_case =
@@ -721,6 +756,7 @@ int main(void)
       cmocka_unit_test(t_mass_conservation),
       cmocka_unit_test(t_consolidation_cosine),
       cmocka_unit_test(t_consolidation_fd),
+      cmocka_unit_test(t_liquefaction_bound),
       cmocka_unit_test(t_two_phase_strong_drag),
       cmocka_unit_test(t_two_phase_ritter),
       cmocka_unit_test(t_two_phase_saturated_slope),

@@ -380,8 +380,8 @@ static const char *dambreak_case =
 
 /* L1 depth error (m) at T = 6 s of the gridded depth against Ritter's solution, mean over the rows
  * of the strip; *fan: the same over the part of the fan where the exact depth is at least h_l / 4
- * (x < x0 + c_l T / 2). */
-static double ritter_l1(int nx, double kappa, double *fan)
+ * (x < x0 + c_l T / 2); *front: the position of the foremost node. */
+static double ritter_l1(int nx, double kappa, double *fan, double *front)
 {
   char text[1024];
   snprintf(text, sizeof text, dambreak_case, nx, 10.0 / nx, kappa);
@@ -404,9 +404,14 @@ static double ritter_l1(int nx, double kappa, double *fan)
     }
   err /= 10.0 * ny;
   *fan = efan / (10.0 * ny);
+  output_nodes nd;
+  sph_nodes(s.sph, &nd);
+  *front = -INFINITY;
+  for (ptrdiff_t k = 0; k < nd.n; ++k)
+    if ((!nd.active || nd.active[k]) && nd.x[k] > *front) *front = nd.x[k];
   print_message("Ritter kappa %.1f nx = %4d: %5td nodes, %3ld steps, L1 depth error %.3e m (%.2f %% of "
-                "h_l); fan where h > h_l/4: %.3e m\n", kappa, nx, sph_node_capacity(s.sph),
-                sph_steps(s.sph), err, 100 * err / 0.005, *fan);
+                "h_l); fan where h > h_l/4: %.3e m; foremost node at %.4f m\n", kappa, nx,
+                sph_node_capacity(s.sph), sph_steps(s.sph), err, 100 * err / 0.005, *fan, *front);
   sim_close(&s);
   return err;
 }
@@ -422,17 +427,24 @@ static double fit_order(const double *n, const double *e, int m)
   return c1;
 }
 
-/* Ritter's dry-bed dam break in a walled strip (REFERENCES.md 1) for three node spacings. With
- * kappa = 2.6 the error converges; with the default kappa = 1.3 it stays near 1 % of h_l: in a 1-D
- * expansion the nodes stretch along x only, and an isotropic smoothing length l = kappa sqrt(m / H)
- * loses its neighbours along x once the stretch exceeds about 4 kappa^2 (docs/sph.md). */
+/* Ritter's dry-bed dam break in a walled strip (REFERENCES.md 1) for three node spacings, kappa 2.6
+ * and the default 1.3. The front: in the exact solution a fluid particle that starts at x0 - a
+ * (behind the dam at x0) moves, once the rarefaction has reached it at t_a = a / c_l, along
+ * x(t) = x0 + 2 c_l t - 3 c_l t_a^(1/3) t^(2/3); the foremost node starts at a = s / 2, so even an
+ * exact Lagrangian front lies behind 2 c_l t by 3 c_l t_a^(1/3) t^(2/3), which shrinks like s^(1/3).
+ * The foremost node must follow that trajectory within 5 % of its travel at every spacing (before
+ * the one-dimensional length floor of sph__lengths it lagged it by 11, 16 and 22 % at kappa 1.3, the
+ * node having lost its neighbours along x: docs/sph.md; with kappa 2.6 the lag halves per
+ * refinement), and its gap to 2 c_l t must shrink with the
+ * spacing at an observed order of at least 0.25 (s^(1/3): 0.33). The L1 error of the default
+ * kappa must fall under refinement (before: a floor of 1.06 % of h_l at every spacing). */
 static void t_ritter(void **state)
 {
   (void)state;
   const double n[3] = {100, 200, 400};
-  double e[3], f[3], d[3], df[3];
-  for (int k = 0; k < 3; ++k) e[k] = ritter_l1((int)n[k], 2.6, &f[k]);
-  for (int k = 0; k < 3; ++k) d[k] = ritter_l1((int)n[k], 1.3, &df[k]);
+  double e[3], f[3], d[3], df[3], xf[3], xd[3], gap[3], lag[3];
+  for (int k = 0; k < 3; ++k) e[k] = ritter_l1((int)n[k], 2.6, &f[k], &xf[k]);
+  for (int k = 0; k < 3; ++k) d[k] = ritter_l1((int)n[k], 1.3, &df[k], &xd[k]);
   double p = fit_order(n, e, 3), pf = fit_order(n, f, 3), pd = fit_order(n, d, 3);
   print_message("Ritter observed order, kappa 2.6: %.2f (whole strip), %.2f (fan); kappa 1.3: %.2f\n",
                 p, pf, pd);
@@ -440,7 +452,29 @@ static void t_ritter(void **state)
   assert_true(e[0] > e[1] && e[1] > e[2]);
   assert_true(p > 0.4);
   assert_true(pf > 0.7);
-  assert_true(d[2] < 0.012 * 0.005); /* the floor of the default smoothing length: about 1 % */
+  /* the default kappa: converging, 0.24 % of h_l at nx 400 (before: 1.06 %, no convergence) */
+  assert_true(d[0] > d[1] && d[1] > d[2]);
+  assert_true(d[2] < 1.2e-5);
+  assert_true(pd > 0.35);
+  const double cl = sqrt(G * 0.005), T = 6.0;
+  for (int k = 0; k < 3; ++k) {
+    const double s = 10.0 / n[k], ta = 0.5 * s / cl;
+    const double xp = 5.0 + 2.0 * cl * T - 3.0 * cl * cbrt(ta) * pow(T, 2.0 / 3.0);
+    gap[k] = 5.0 + 2.0 * cl * T - xd[k];
+    print_message("front, s = %.3f m: foremost node %.4f m (kappa 1.3), %.4f m (2.6); exact particle "
+                  "from x0 - s/2 %.4f m, exact front 2 c_l t %.4f m\n", s, xd[k], xf[k], xp,
+                  5.0 + 2.0 * cl * T);
+    assert_true(fabs(xd[k] - xp) < 0.05 * (xp - 5.0));
+    lag[k] = xp - xf[k];
+  }
+  /* kappa 2.6 smooths the front over twice the length: its node lags the particle by 17, 7.3 and
+   * 3.1 % of the travel, halving with the spacing */
+  assert_true(lag[0] > 2.0 * lag[2] && lag[1] > 0.0 && lag[2] > 0.0 && lag[2] < 0.05 * 1.8);
+  const double pg = fit_order(n, gap, 3);
+  print_message("gap of the foremost node to 2 c_l t (kappa 1.3): %.3f, %.3f, %.3f m, order %.2f\n",
+                gap[0], gap[1], gap[2], pg);
+  assert_true(gap[0] > gap[1] && gap[1] > gap[2]);
+  assert_true(pg > 0.25);
 }
 
 /* ------------------------------------------------------------------ friction */

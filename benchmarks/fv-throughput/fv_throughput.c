@@ -3,8 +3,10 @@
  *   wet:      a fully wet 1000 x 1000 grid (a Gaussian hump of water on a 1 m deep lake, frictionless),
  *   dambreak: a dam break on a plane running out onto a flat, where most cells stay dry (Voellmy),
  * each one-phase and two-phase (solid + water with Anderson drag), with the thread count of
- * OMP_NUM_THREADS / --threads. Prints one line per case.
- *   fv_throughput [--threads N] [--n N] [--steps S] [--case wet|dambreak|all] */
+ * OMP_NUM_THREADS / --threads. Prints the build (compiler, configure arguments, instruction set)
+ * and one line per case: cell-steps/s over the active cells (the figure of merit: one full
+ * second-order time step of one cell of the active region) and over the whole grid.
+ *   fv_throughput [--threads N] [--n N] [--steps S] [--case wet|dambreak|all] [--phases 1|2|all] */
 #include "config.h"
 
 #include <math.h>
@@ -58,7 +60,7 @@ static int run(const char *name, const char *text, int steps, int gaussian)
   threads = omp_get_max_threads();
 #endif
   printf("%-12s grid %5td x %-5td threads %d  steps %4d  wall %7.3f s  active cells/step %9.0f  "
-         "%.3e cell updates/s  (%.3e grid cells x steps/s)\n",
+         "%.3e cell-steps/s  (%.3e grid cells x steps/s)\n",
          name, t.grid.nx, t.grid.ny, threads, steps, wall, upd / steps, upd / wall,
          (double)t.grid.nx * (double)t.grid.ny * steps / wall);
   fv_free(fv);
@@ -68,10 +70,46 @@ static int run(const char *name, const char *text, int steps, int gaussian)
   return 0;
 }
 
+/* The build as far as the program can tell: the compiler, the configure arguments (CFLAGS given
+ * there; none: the default -g -O2) and the vector instruction set the compiler targeted. */
+static void print_build(void)
+{
+  const char *isa =
+#if defined(__AVX512F__)
+      "AVX-512";
+#elif defined(__AVX2__)
+      "AVX2";
+#elif defined(__AVX__)
+      "AVX";
+#elif defined(__SSE2__)
+      "SSE2";
+#else
+      "scalar";
+#endif
+  const char *args = RUNOUT_CONFIGURE_ARGS;
+#ifdef __VERSION__
+  const char *cc = __VERSION__;
+#else
+  const char *cc = "unknown";
+#endif
+  int threads = 1;
+#ifdef _OPENMP
+  threads = omp_get_max_threads();
+#endif
+  printf("fv_throughput: compiler %s, configure arguments: %s, vector ISA %s, %s, threads %d\n", cc,
+         args[0] ? args : "(none: default CFLAGS -g -O2)", isa,
+#ifdef __FMA__
+         "FMA",
+#else
+         "no FMA",
+#endif
+         threads);
+}
+
 int main(int argc, char **argv)
 {
   int n = 1000, steps = 50;
-  const char *which = "all";
+  const char *which = "all", *phases = "all";
   for (int a = 1; a < argc; ++a) {
     if (!strcmp(argv[a], "--threads") && a + 1 < argc) {
 #ifdef _OPENMP
@@ -82,15 +120,19 @@ int main(int argc, char **argv)
     } else if (!strcmp(argv[a], "--n") && a + 1 < argc) n = atoi(argv[++a]);
     else if (!strcmp(argv[a], "--steps") && a + 1 < argc) steps = atoi(argv[++a]);
     else if (!strcmp(argv[a], "--case") && a + 1 < argc) which = argv[++a];
+    else if (!strcmp(argv[a], "--phases") && a + 1 < argc) phases = argv[++a];
     else {
-      fprintf(stderr, "usage: fv_throughput [--threads N] [--n N] [--steps S] [--case wet|dambreak|all]\n");
+      fprintf(stderr, "usage: fv_throughput [--threads N] [--n N] [--steps S] [--case wet|dambreak|all] "
+                      "[--phases 1|2|all]\n");
       return 2;
     }
   }
   char text[2048];
   int st = 0;
   static const char *two = "[solver]\nphases = 2\n[drag]\nlaw = anderson\nv_t = 1e-3\n";
+  print_build();
   for (int ph = 1; ph <= 2; ++ph) {
+    if (strcmp(phases, "all") && atoi(phases) != ph) continue;
     if (!strcmp(which, "all") || !strcmp(which, "wet")) {
       snprintf(text, sizeof text,
                "[terrain]\ntype = plane\nslope_deg = 0\nnx = %d\nny = %d\ndx = 1\n"

@@ -91,16 +91,11 @@ double consol_source(double rho_g, double dhdt, double em, double dndt, double z
 
 ptrdiff_t consol_liquefaction_cap(double *p, ptrdiff_t nz, double rho_g_h)
 {
-  ptrdiff_t n = 0;
-  const double dz = nz > 1 ? 1.0 / (double)(nz - 1) : 1.0;
-  for (ptrdiff_t k = 0; k < nz; ++k) {
-    const double cap = rho_g_h * (1.0 - (double)k * dz);
-    if (p[k] > cap) {
-      p[k] = cap;
-      ++n;
-    }
-  }
-  return n;
+  if (!(p[0] > rho_g_h)) return 0;
+  const double f = rho_g_h > 0.0 ? rho_g_h / p[0] : 0.0;
+  for (ptrdiff_t k = 0; k < nz; ++k) p[k] *= f;
+  p[0] = rho_g_h > 0.0 ? rho_g_h : 0.0; /* exactly the bound */
+  return 1;
 }
 
 /* ---------------------------------------------------------------- columns ------------------- */
@@ -277,6 +272,27 @@ static void consol__ftcs_column(double *p, ptrdiff_t nz, const consol_input *in,
   }
 }
 
+/* A column whose diffusion time h^2 / c_v is far shorter than the step has reached, to round-off, the
+ * steady state of its sources (the slowest mode decays by exp(-pi^2/4 c_v dt / h^2) < 1e-16 when
+ * c_v dt / h^2 > CONSOL__STEADY): c_v p'' = -h^2 S(zeta), S = a (1 - zeta) - b, drained top, and an
+ * impermeable base (p'(0) = 0) or a drained base (p(0) = 0), solved in closed form. This is what
+ * FTCS would converge to, without the (h dzeta)^2 / c_v substeps of a thin column (a front a few
+ * micrometres deep). */
+#define CONSOL__STEADY 16.0
+static void consol__steady_column(double *p, ptrdiff_t nz, const consol_input *in, double cvc)
+{
+  const double dz = 1.0 / (double)(nz - 1), f = in->h * in->h / cvc;
+  const double a = in->rho_g * in->dhdt, b = in->em * in->dndt;
+  for (ptrdiff_t k = 0; k < nz; ++k) {
+    const double z = (double)k * dz, z2 = z * z, z3 = z2 * z;
+    if (in->drained_base) /* q'' = -S, q(0) = 0; p = f (q - zeta q(1)) */
+      p[k] = f * (-(a * (0.5 * z2 - z3 / 6.0) - 0.5 * b * z2) + z * (a / 3.0 - 0.5 * b));
+    else
+      p[k] = f * (a * (0.5 * (1.0 - z2) - (1.0 - z3) / 6.0) - 0.5 * b * (1.0 - z2));
+  }
+  consol__apply_bc(p, nz, in->drained_base != 0);
+}
+
 static ro_status consol__advance_ftcs(consol_columns *cols, const consol_input *inputs, double cv,
                                       double dt, consol_stats *st)
 {
@@ -292,6 +308,10 @@ static ro_status consol__advance_ftcs(consol_columns *cols, const consol_input *
     double cvc = consol__cv_of(in, cv);
     if (cvc == 0.0) { /* no diffusion: one exact step of the sources */
       cols->nsub[c] = 1;
+      continue;
+    }
+    if (cvc * dt > CONSOL__STEADY * in->h * in->h) { /* drained within the step: steady state */
+      cols->nsub[c] = -1;
       continue;
     }
     double hdz = in->h * dz;
@@ -316,6 +336,10 @@ static ro_status consol__advance_ftcs(consol_columns *cols, const consol_input *
   for (ptrdiff_t c = 0; c < ncol; ++c) {
     const consol_input *in = &inputs[c];
     if (!in->active) continue;
+    if (cols->nsub[c] < 0) {
+      consol__steady_column(cols->p + c * nz, nz, in, consol__cv_of(in, cv));
+      continue;
+    }
     consol__ftcs_column(cols->p + c * nz, nz, in, consol__cv_of(in, cv), dt, cols->nsub[c]);
     total += cols->nsub[c];
     if (cols->nsub[c] > most) most = cols->nsub[c];

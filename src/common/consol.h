@@ -57,13 +57,13 @@ double consol_cosine_step(double p_b, double beta, double source, double dt);
  * rho_g = rho'_d g (Pa/m), dhdt (m/s), em = E_m / (1 - n) (Pa), dndt (1/s). */
 double consol_source(double rho_g, double dhdt, double em, double dndt, double zeta);
 
-/* The excess pore pressure cannot exceed the effective overburden: at a stretched height zeta the
- * grains carry rho'_d g h (1 - zeta) (seed 001 Eq. 5 at depth; sigma' >= 0), and a larger excess
- * would put the skeleton in tension. consol_liquefaction_cap() limits nz column values (uniform in
- * zeta, node k at zeta = k / (nz - 1)) to that bound in place, with rho_g_h = rho'_d g h (Pa);
- * returns the number of values it lowered. Both solvers call it after moving columns (where mixing
- * columns of different height can overshoot); the single mode needs no cap when it is carried as a
- * ratio (docs/consolidation.md). */
+/* The basal excess pore pressure cannot exceed the effective overburden of the column, rho'_d g h
+ * (seed 001 Eq. 5 with sigma'_b >= 0: the mass is liquefied). consol_liquefaction_cap() scales the nz
+ * values of a column (node 0 the base) in place by rho_g_h / p[0] when p[0] > rho_g_h (rho_g_h =
+ * rho'_d g h, Pa), keeping the profile's shape (the liquefied first mode of seed 001 Eq. 19 has
+ * p(zeta) = rho'_d g h cos(pi zeta / 2) and is left as it is); returns 1 if it scaled, else 0. The
+ * solvers call it after moving columns, where mixing columns of different height can overshoot; the
+ * single mode needs no cap when carried as a ratio (docs/consolidation.md). */
 ptrdiff_t consol_liquefaction_cap(double *p, ptrdiff_t nz, double rho_g_h);
 
 /* ---- finite-difference columns ---- */

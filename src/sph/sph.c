@@ -45,9 +45,15 @@
 /* The smoothing length of a node never exceeds this multiple of its lattice value kappa * spacing
  * (a node that flies off alone would otherwise double its l every few steps). */
 #define SPH_L_CAP 10.0
+/* kappa of the one-dimensional length rule l >= kappa_1 (m / H) / d_nn (sph__lengths): the support
+ * reaches past 2 kappa_1 ~ 2 spacings along a direction in which the nodes have moved apart; must
+ * exceed 0.68 (the value of l H s / m for a line of nodes at spacing s, cubic kernel) */
+#define SPH_KAPPA_1D 1.05
 /* At most this many nodes may have a support larger than the bins; they are found through a list
  * that every gather scans (see sph__lengths). */
 #define SPH_MAX_LARGE 16
+/* Images of images in a channel: at most this many periods of the channel on each side. */
+#define SPH_MAX_IMAGES 8
 /* Newton steps on l^2 H(l) = kappa^2 m at set-up (one per time step afterwards). */
 #define SPH_INIT_ITERATIONS 6
 /* |l^2 H - kappa^2 m| below this fraction of kappa^2 m counts as converged: l is kept as it is (so
@@ -72,6 +78,7 @@ struct sph_solver {
   /* parameters */
   sph_kernel_kind kernel_kind;
   double kappa, spacing, cfl, dt_max, h_dry, h_front, u_stop;
+  double kappa1;              /* kappa of the one-dimensional length rule, min(kappa, SPH_KAPPA_1D) */
   int slope_correction, has_yield;
   int curved;                 /* 0: the bed's curvature is exactly zero in every cell (a plane), so
                                * grad(g_c) = 0 without sampling it (terrain_sample is bilinear in
@@ -118,6 +125,8 @@ struct sph_solver {
   double *x, *y, *u, *v;      /* state */
   double *m, *P, *l, *H;      /* volume, pore-pressure ratio, smoothing length, depth */
   double *dl;                 /* sum_J m_J (-G_IJ) r_IJ^2 of the last depth sum: d(l^2 H)/dl / l */
+  double *dnn;                /* distance to the nearest other node of the set in the last depth sum
+                               * (0: none within the support) */
   double *gc, *zx, *zy, *cth; /* bed at the node */
   double *tdef;               /* friction time deferred to the second half-step (s) */
   double *x0, *y0, *u0, *v0;  /* start of the step */
@@ -307,7 +316,7 @@ static void sph__free_all(sph_solver *s)
   if (!s) return;
   double **arrs[] = {&s->wall_w, &s->wall_e, &s->wall_s, &s->wall_n, &s->cell_cth, &s->cell_zx,
                      &s->cell_zy, &s->x, &s->y, &s->u, &s->v, &s->m, &s->P, &s->l, &s->H, &s->dl,
-                     &s->gc, &s->zx, &s->zy, &s->cth, &s->tdef, &s->x0, &s->y0, &s->u0, &s->v0,
+                     &s->dnn, &s->gc, &s->zx, &s->zy, &s->cth, &s->tdef, &s->x0, &s->y0, &s->u0, &s->v0,
                      &s->xs, &s->ys, &s->us, &s->vs, &s->kx, &s->ky, &s->ku, &s->kv, &s->ax, &s->ay,
                      &s->hs, &s->set, &s->out_pp, &s->em, &s->el, &s->eil, &s->eg, &s->ezx, &s->ezy,
                      &s->egx, &s->egy, &s->ecth, &s->eS, &s->out_h, &s->out_u, &s->out_v,
@@ -346,21 +355,43 @@ void sph_free(sph_solver *s) { sph__free_all(s); }
  * SPH_L_STEP, and l never exceeds its cap. Then the reach of the bins: the smallest threshold T
  * (from the mean l upwards in steps of 2^(1/4)) that at most SPH_MAX_LARGE nodes exceed, so that a
  * few nodes with a long support (an isolated front node) do not blow up the bins of all the
- * others; those few are the large-node list. */
+ * others; those few are the large-node list.
+ *
+ * One-dimensional floor. In a one-dimensional expansion (a dam break in a strip) the nodes move
+ * apart along one direction only; l = kappa sqrt(m / H) grows like the square root of the stretch,
+ * the spacing along the stretch like the stretch itself, and past a stretch of about 4 kappa^2 a
+ * node keeps only the nodes of its own line across the flow: there l^2 H(l) grows linearly with l
+ * (l H = 0.68 m / s for the cubic) and the root of F settles at l = 2.5 s (kappa 1.3), with no
+ * neighbour along the expansion, so the pressure gradient that drives the front vanishes and the
+ * front nodes coast (docs/sph.md: the Ritter front node stalled at H = 0.276 h_l for every node
+ * spacing). The floor is the standard length rule of one dimension, l = eta m_1 / rho_1 (Monaghan
+ * 2005, Price 2012) with the node's line density rho_1 = H d_nn (d_nn the distance to its nearest
+ * node, the spacing across the expansion) and eta = kappa_1: l is the larger of the two roots,
+ * F1(l) = l H(l) - kappa_1 m / d_nn = 0 by one Newton step as well (F1' = sum_J m_J (-G_IJ) r^2 - H).
+ * In a lattice or an isotropic spreading d_nn = sqrt(m / H) and the floor (kappa_1 < kappa) is
+ * inactive. */
 static void sph__lengths(sph_solver *s)
 {
   const double cap = SPH_L_CAP * s->kappa * s->spacing;
+  const double k2 = s->kappa * s->kappa;
   double lmax = 0.0;
 #pragma omp parallel for schedule(static) reduction(max : lmax) if (s->n_act > SPH_OMP_MIN)
   for (ptrdiff_t k = 0; k < s->n_act; ++k) {
     ptrdiff_t i = s->act[k];
-    const double l0 = s->l[i], F = l0 * l0 * s->H[i] - s->kappa * s->kappa * s->m[i];
-    const double D = l0 * s->dl[i];
-    if (fabs(F) <= SPH_L_TOL * s->kappa * s->kappa * s->m[i]) {
+    const double l0 = s->l[i], H = s->H[i], m = s->m[i];
+    const double k1s = s->dnn[i] > 0.0 ? s->kappa1 / s->dnn[i] : 0.0;
+    const double F = l0 * l0 * H - k2 * m, D = l0 * s->dl[i];
+    const double F1 = l0 * H - k1s * m, D1 = s->dl[i] - H;
+    const int ok2 = fabs(F) <= SPH_L_TOL * k2 * m, ok1 = k1s > 0.0 && fabs(F1) <= SPH_L_TOL * k1s * m;
+    if ((ok2 && (k1s == 0.0 || F1 >= 0.0)) || (ok1 && F >= 0.0)) {
       if (l0 > lmax) lmax = l0;
       continue;
     }
     double l = D > 0.0 ? l0 - F / D : (F < 0.0 ? SPH_L_STEP * l0 : l0 / SPH_L_STEP);
+    if (k1s > 0.0) {
+      double l1 = D1 > 0.0 ? l0 - F1 / D1 : (F1 < 0.0 ? SPH_L_STEP * l0 : l0 / SPH_L_STEP);
+      if (l1 > l) l = l1;
+    }
     if (!(l <= SPH_L_STEP * l0)) l = SPH_L_STEP * l0; /* also NaN */
     if (l < l0 / SPH_L_STEP) l = l0 / SPH_L_STEP;
     if (l > cap) l = cap;
@@ -461,7 +492,7 @@ enum { SPH_D1 = 0, SPH_F1 = 1, SPH_D2 = 2, SPH_F2 = 3, SPH_DRAG = 4 };
 /* Sums of one gather: own-set depth, pressure force, d(l^2 H)/dl / l, the other set's depth with
  * and without mirror images, pairs. */
 typedef struct {
-  double h, fx, fy, dl, hx;
+  double h, fx, fy, dl, hx, r2n;
   long pairs;
 } sph__acc;
 
@@ -494,12 +525,14 @@ SPH__HOT void sph__pair(const sph_solver *s, const sph_kernel *K, ptrdiff_t q, d
   if (mode == SPH_D1) {
     a->h += s->em[q] * Wi;
     a->dl -= s->em[q] * Gi * r2;
+    if (r2 > 0.0 && r2 < a->r2n) a->r2n = r2;
     return;
   }
   const int same = mode == SPH_F1 || s->eset[q] == w->si;
   if (mode == SPH_D2 && same) {
     a->h += s->em[q] * Wi;
     a->dl -= s->em[q] * Gi * r2;
+    if (r2 > 0.0 && r2 < a->r2n) a->r2n = r2;
     return;
   }
   if (lj == li) {
@@ -589,9 +622,41 @@ SPH__HOT void sph__scan(const sph_solver *s, const sph_kernel *K, double px, dou
   }
 }
 
+/* Images of a coordinate p across the active mirror lines of one axis (ls, ss: position and side
+ * of the fluid; n of them): the identity first (with the own scan's constraint cl, cs), then with one
+ * line its mirror image; with two lines a < b (a channel of width W = b - a) the whole group they
+ * generate, p + 2kW and 2a - p + 2kW (images of images: a strip narrower than two supports is then
+ * still a symmetric channel), as far as they lie within reach of the channel, at most SPH_MAX_IMAGES
+ * periods on each side. Each image carries the line it lies behind (the constraint of its scan) and
+ * the sign of the flip (-1 for a reflection, +1 for a translation). */
+typedef struct {
+  double q, l, sd, fs;
+} sph__img;
+
+static inline int sph__images(double p, const double *ls, const double *ss, int n, double reach,
+                              double cl, double cs, sph__img *out)
+{
+  int m = 0;
+  out[m++] = (sph__img){p, cl, cs, 1.0};
+  if (n == 1) {
+    out[m++] = (sph__img){2.0 * ls[0] - p, ls[0], ss[0], -1.0};
+  } else if (n == 2) {
+    const double lo = ls[0], hi = ls[1], W = hi - lo;
+    for (int k = -SPH_MAX_IMAGES; k <= SPH_MAX_IMAGES; ++k) {
+      const double qr = 2.0 * lo - p + 2.0 * k * W, qt = p + 2.0 * k * W;
+      if (qr < lo ? lo - qr < reach : qr - hi < reach)
+        out[m++] = qr < lo ? (sph__img){qr, lo, ss[0], -1.0} : (sph__img){qr, hi, ss[1], -1.0};
+      if (k != 0 && (qt < lo ? lo - qt < reach : qt - hi < reach))
+        out[m++] = qt < lo ? (sph__img){qt, lo, ss[0], 1.0} : (sph__img){qt, hi, ss[1], 1.0};
+    }
+  }
+  return m;
+}
+
 /* The whole gather of entry p: the node itself and its mirror images across the wall faces near
  * it (the nearest wall face west, east, south and north of its DEM cell along the cell's row and
- * column, when closer than the largest support), single and corner (x and y) images. */
+ * column, when closer than the largest support), single and corner (x and y) images, and in a
+ * channel narrower than two supports the images of images (sph__images). */
 SPH__HOT sph__acc sph__gather(const sph_solver *s, const sph_kernel *K, ptrdiff_t p, int mode,
                               double tau)
 {
@@ -608,7 +673,7 @@ SPH__HOT sph__acc sph__gather(const sph_solver *s, const sph_kernel *K, ptrdiff_
   }
   const ptrdiff_t c = s->cell[nb->id[p]];
   const double reach = 2.0 * s->l_max;
-  sph__acc a = {0.0, 0.0, 0.0, 0.0, 0.0, 0};
+  sph__acc a = {0.0, 0.0, 0.0, 0.0, 0.0, INFINITY, 0};
   /* active mirror lines: position, side of the fluid (+1: fluid at larger coordinate) */
   double lxs[2], sxs[2], lys[2], sys[2];
   int nxl = 0, nyl = 0;
@@ -624,13 +689,14 @@ SPH__HOT sph__acc sph__gather(const sph_solver *s, const sph_kernel *K, ptrdiff_
   double clx = nxl ? lxs[0] : 0.0, csx = nxl ? sxs[0] : 0.0;
   double cly = nyl ? lys[0] : 0.0, csy = nyl ? sys[0] : 0.0;
   sph__scan(s, K, px, py, &w, 1.0, 1.0, clx, csx, cly, csy, mode, &a);
-  for (int ix = -1; ix < nxl; ++ix)
-    for (int iy = -1; iy < nyl; ++iy) {
-      if (ix < 0 && iy < 0) continue;
-      double qx = ix >= 0 ? 2.0 * lxs[ix] - px : px, qy = iy >= 0 ? 2.0 * lys[iy] - py : py;
-      sph__scan(s, K, qx, qy, &w, ix >= 0 ? -1.0 : 1.0, iy >= 0 ? -1.0 : 1.0,
-                ix >= 0 ? lxs[ix] : clx, ix >= 0 ? sxs[ix] : csx, iy >= 0 ? lys[iy] : cly,
-                iy >= 0 ? sys[iy] : csy, mode, &a);
+  sph__img ix_[2 * (2 * SPH_MAX_IMAGES + 1)], iy_[2 * (2 * SPH_MAX_IMAGES + 1)];
+  const int mx = sph__images(px, lxs, sxs, nxl, reach, clx, csx, ix_);
+  const int my = sph__images(py, lys, sys, nyl, reach, cly, csy, iy_);
+  for (int ix = 0; ix < mx; ++ix)
+    for (int iy = 0; iy < my; ++iy) {
+      if (ix == 0 && iy == 0) continue;
+      sph__scan(s, K, ix_[ix].q, iy_[iy].q, &w, ix_[ix].fs, iy_[iy].fs, ix_[ix].l, ix_[ix].sd,
+                iy_[iy].l, iy_[iy].sd, mode, &a);
     }
   return a;
 }
@@ -665,6 +731,7 @@ SPH__HOT void sph__sums_k(sph_solver *s, const sph_kernel *K, int mode, int stag
       }
       s->H[i] = a.h;
       s->dl[i] = a.dl;
+      s->dnn[i] = a.r2n < INFINITY ? sqrt(a.r2n) : 0.0;
       s->Hx[i] = a.hx;
       s->gc[i] = s->eg[p];
       s->zx[i] = s->ezx[p];
@@ -830,6 +897,7 @@ ro_status sph_create(sph_solver **out, const ro_case *c, const terrain *t, const
   if (!s) return ro_error(RO_ENOMEM, "sph: out of memory");
   s->kernel_kind = c->sph.kernel;
   s->kappa = c->sph.kappa;
+  s->kappa1 = sph__min(s->kappa, SPH_KAPPA_1D);
   s->spacing = sp;
   s->cfl = c->solver.cfl;
   s->dt_max = c->solver.dt_max;
@@ -869,7 +937,7 @@ ro_status sph_create(sph_solver **out, const ro_case *c, const terrain *t, const
   for (size_t k = 0; k < sizeof cells / sizeof cells[0]; ++k)
     if (!(*cells[k] = calloc((size_t)nc, sizeof(double)))) goto fail_mem;
   double **nodes[] = {&s->x, &s->y, &s->u, &s->v, &s->m, &s->P, &s->l, &s->H, &s->dl,
-                      &s->gc, &s->zx, &s->zy, &s->cth, &s->tdef, &s->x0, &s->y0, &s->u0, &s->v0,
+                      &s->dnn, &s->gc, &s->zx, &s->zy, &s->cth, &s->tdef, &s->x0, &s->y0, &s->u0, &s->v0,
                       &s->xs, &s->ys, &s->us, &s->vs, &s->kx, &s->ky, &s->ku, &s->kv, &s->ax,
                       &s->ay, &s->hs, &s->set, &s->out_pp, &s->em, &s->el, &s->eil, &s->eg,
                       &s->ezx, &s->ezy, &s->egx, &s->egy, &s->ecth, &s->eS, &s->Hx,
@@ -1459,8 +1527,9 @@ ro_status sph_step(sph_solver *s, double dt_limit, double *dt_taken)
 
 /* Weight of entry p on the cell centre (xc, yc): W(x_c - x_I, l_I) plus the kernel of the node's
  * mirror images across the wall faces within its support (the same mirror lines as the kernel
- * sums), so that a wall folds the kernel back instead of truncating it; 0 beyond the support or
- * behind one of those walls. Both passes of the gridding call this one function, so the weights
+ * sums; in a channel narrower than two supports the images of images of sph__images), so that a
+ * wall folds the kernel back instead of truncating it; 0 beyond the support or behind one of those
+ * walls (the node itself is the nearest of its images to any inside point). Both passes of the gridding call this one function, so the weights
  * they sum are the same numbers. */
 SPH__HOT double sph__grid_weight(const sph_solver *s, const sph_kernel *K, ptrdiff_t p,
                                       double xc, double yc)
@@ -1492,6 +1561,27 @@ SPH__HOT double sph__grid_weight(const sph_solver *s, const sph_kernel *K, ptrdi
     if (yc > s->wall_n[c]) return 0.0;
     if (!hy || s->wall_n[c] - y < y - ly) ly = s->wall_n[c];
     hy = 1;
+  }
+  const int x2 = x - s->wall_w[c] < reach && s->wall_e[c] - x < reach;
+  const int y2 = y - s->wall_s[c] < reach && s->wall_n[c] - y < reach;
+  if (x2 || y2) { /* a channel narrower than two supports: the images of images as in the sums */
+    const double lsx[2] = {s->wall_w[c], s->wall_e[c]}, lsy[2] = {s->wall_s[c], s->wall_n[c]};
+    const double one[2] = {1.0, -1.0};
+    sph__img ix_[2 * (2 * SPH_MAX_IMAGES + 1)], iy_[2 * (2 * SPH_MAX_IMAGES + 1)];
+    const int mx = x2 ? sph__images(x, lsx, one, 2, reach, 0.0, 0.0, ix_)
+                      : sph__images(x, &lx, one, hx, reach, 0.0, 0.0, ix_);
+    const int my = y2 ? sph__images(y, lsy, one, 2, reach, 0.0, 0.0, iy_)
+                      : sph__images(y, &ly, one, hy, reach, 0.0, 0.0, iy_);
+    double w = 0.0;
+    for (int ix = 0; ix < mx; ++ix)
+      for (int iy = 0; iy < my; ++iy) {
+        const double ex = xc - ix_[ix].q, ey = yc - iy_[iy].q, e2 = ex * ex + ey * ey;
+        if (sph__inside(e2, l)) {
+          sph_kernel_wg(K, sqrt(e2), l, &W, &G);
+          w += W;
+        }
+      }
+    return w;
   }
   sph_kernel_wg(K, sqrt(r2), l, &W, &G);
   double w = W;
