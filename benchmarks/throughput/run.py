@@ -45,8 +45,9 @@ def main():
         log.append(out)
         for line in out.splitlines():
             m = re.search(r"phases (\d) nodes +(\d+) threads (\d).*?" + NUM + r" node steps/s", line)
-            if m:
-                sph[(int(m.group(1)), int(m.group(2)), int(m.group(3)))] = float(m.group(4))
+            if m:  # keyed by the requested size (a two-phase lattice rounds the node count)
+                req = min((int(x) for x in nodes.split(",")), key=lambda r: abs(r - int(m.group(2))))
+                sph[(int(m.group(1)), req, int(m.group(3)))] = float(m.group(4))
     with open(os.path.join(a.out, "throughput.txt"), "w") as f:
         f.write("\n".join(log))
     print("\n".join(log))
@@ -65,7 +66,7 @@ def main():
     for (ph, n, t), v in sorted(sph.items()):
         aim = AIM_SPH if (ph == 1 and t == 2 and not a.quick) else None
         rows.append(bench.row("throughput", "sph_%dph_%d_%dthread%s" % (ph, n, t, "s" if t > 1 else ""),
-                              "SPH %d phase%s, %d nodes: node steps/s, %d thread%s"
+                              "SPH %d phase%s, about %d nodes: node steps/s, %d thread%s"
                               % (ph, "s" if ph > 1 else "", n, t, "s" if t > 1 else ""),
                               aim if aim else "-", None, v, ">= aim" if aim else "",
                               None if aim is None else v >= aim))

@@ -52,7 +52,7 @@ def case(kind, solver, nx):
     release = ("type = box\nx_min = -1\nx_max = 5\ny_min = -1\ny_max = 1e6\ndepth = %g\n" % HL if kind == "ritter"
                else "type = boxes\nboxes = -1 5 -1 1e6 %g 0.4; 5 11 -1 1e6 %g 0.4\n" % (HL, HR_STOKER))
     ny = 1 if solver == "fv" else 5
-    sph = "[sph]\nkappa = 2.6\n" if solver == "sph" else ""
+    sph = ""  # SPH with its defaults (kappa 1.3, docs/sph.md)
     return ("[terrain]\ntype = plane\nslope_deg = 0\nnx = %d\nny = %d\ndx = %.17g\nboundary = wall\n"
             "[release]\n%s[rheology]\nlaw = none\n%s"
             "[solver]\nmethod = %s\nt_end = %g\nh_dry = 1e-10\nslope_correction = false\n"
