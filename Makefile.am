@@ -58,7 +58,7 @@ tests_test_output_LDADD = $(TEST_LIBS)
 tests_test_rheology_SOURCES = tests/test_rheology.c tests/testutil.h
 tests_test_rheology_CPPFLAGS = $(TEST_CPPFLAGS)
 tests_test_rheology_LDADD = $(TEST_LIBS)
-tests_test_fv_SOURCES = tests/test_fv.c tests/testutil.h
+tests_test_fv_SOURCES = tests/test_fv.c tests/testutil.h tests/sim.h
 tests_test_fv_CPPFLAGS = $(TEST_CPPFLAGS)
 tests_test_fv_LDADD = $(TEST_LIBS)
 
@@ -72,7 +72,7 @@ tests_test_erosion_SOURCES = tests/test_erosion.c tests/testutil.h
 tests_test_erosion_CPPFLAGS = $(TEST_CPPFLAGS)
 tests_test_erosion_LDADD = $(TEST_LIBS)
 
-tests_test_sph_SOURCES = tests/test_sph.c tests/testutil.h
+tests_test_sph_SOURCES = tests/test_sph.c tests/testutil.h tests/sim.h
 tests_test_sph_CPPFLAGS = $(TEST_CPPFLAGS)
 tests_test_sph_LDADD = $(TEST_LIBS)
 

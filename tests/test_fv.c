@@ -18,6 +18,7 @@
 #include "fv/fv.h"
 #include "release.h"
 #include "terrain.h"
+#include "sim.h"
 
 #define G 9.81
 
@@ -31,15 +32,7 @@ typedef struct {
 static void sim_open(sim *s, const char *text)
 {
   memset(s, 0, sizeof *s);
-  ro_status st = caseio_load_string(&s->c, text, "<test>");
-  if (st != RO_OK) print_error("case: %s\n", ro_last_error());
-  assert_int_equal(st, RO_OK);
-  st = terrain_build(&s->t, &s->c);
-  if (st != RO_OK) print_error("terrain: %s\n", ro_last_error());
-  assert_int_equal(st, RO_OK);
-  st = release_build(&s->r, &s->c, &s->t);
-  if (st != RO_OK) print_error("release: %s\n", ro_last_error());
-  assert_int_equal(st, RO_OK);
+  sim_load(&s->c, &s->t, &s->r, text);
 }
 
 /* Replace the release depths by a free-surface level: depth = max(0, level - z). */
@@ -70,9 +63,7 @@ static void sim_run(sim *s, double t_end)
 static void sim_close(sim *s)
 {
   fv_free(s->fv);
-  release_clean(&s->r);
-  terrain_clean(&s->t);
-  caseio_clean(&s->c);
+  sim_unload(&s->c, &s->t, &s->r);
 }
 
 /* ------------------------------------------------------------------ dam breaks */

@@ -34,6 +34,7 @@
 #include "sph/neighbours.h"
 #include "sph/sph.h"
 #include "terrain.h"
+#include "sim.h"
 
 #define G 9.81
 
@@ -47,15 +48,7 @@ typedef struct {
 static void sim_open(sim *s, const char *text)
 {
   memset(s, 0, sizeof *s);
-  ro_status st = caseio_load_string(&s->c, text, "<test>");
-  if (st != RO_OK) print_error("case: %s\n", ro_last_error());
-  assert_int_equal(st, RO_OK);
-  st = terrain_build(&s->t, &s->c);
-  if (st != RO_OK) print_error("terrain: %s\n", ro_last_error());
-  assert_int_equal(st, RO_OK);
-  st = release_build(&s->r, &s->c, &s->t);
-  if (st != RO_OK) print_error("release: %s\n", ro_last_error());
-  assert_int_equal(st, RO_OK);
+  sim_load(&s->c, &s->t, &s->r, text);
 }
 
 static void sim_start(sim *s)
@@ -78,9 +71,7 @@ static void sim_run(sim *s, double t_end)
 static void sim_close(sim *s)
 {
   sph_free(s->sph);
-  release_clean(&s->r);
-  terrain_clean(&s->t);
-  caseio_clean(&s->c);
+  sim_unload(&s->c, &s->t, &s->r);
 }
 
 /* Run the FV solver (the reference of the agreement tests) to t_end with the floating-point traps

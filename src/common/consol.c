@@ -10,6 +10,9 @@
  * so the size and sparsity pattern depend on the active count only). */
 #include "consol.h"
 
+#include "drag.h"
+#include "rheology.h"
+
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -71,6 +74,29 @@ double consol_beta(double cv, double h)
 {
   /* seed 001 Eqs. 22-24: beta = c_v pi^2 / (4 h^2) */
   return cv * CONSOL__PI * CONSOL__PI / (4.0 * h * h);
+}
+
+ro_status consol_case_check(const ro_case *c, double porosity, double *cv)
+{
+  if (c->solver.phases != 1 && c->solver.phases != 2)
+    return ro_error(RO_EINPUT, "[solver] phases = %d: allowed 1 or 2", c->solver.phases);
+  ro_status st = rheo_check(&c->rheology);
+  if (st != RO_OK) return st;
+  if (c->solver.phases == 2) {
+    if (!(c->material.rho_w > 0.0) || !(c->material.rho_s > c->material.rho_w))
+      return ro_error(RO_EINPUT, "[material] rho_s = %g, rho_w = %g: a two-phase run needs "
+                      "rho_s > rho_w > 0", c->material.rho_s, c->material.rho_w);
+    if (c->drag.law != DRAG_NONE && (st = drag_check(&c->drag)) != RO_OK) return st;
+  }
+  *cv = c->consolidation.cv;
+  if (c->consolidation.model != CONSOL_NONE && !(*cv > 0.0)) {
+    if (c->drag.law == DRAG_NONE)
+      return ro_error(RO_EINPUT, "[consolidation] cv = 0 asks for c_v = k_v k_w, but [drag] law = none "
+                      "gives no permeability k_w: set cv > 0 or a drag law");
+    *cv = consol_cv(c->consolidation.k_v,
+                    drag_permeability(&c->drag, c->material.rho_s, c->material.rho_w, porosity));
+  }
+  return RO_OK;
 }
 
 double consol_cosine_step(double p_b, double beta, double source, double dt)

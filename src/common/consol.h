@@ -41,6 +41,13 @@
  * permeability k_w (m^3 s / kg, as the drag module gives it) (seed 001 Eq. 7). */
 double consol_cv(double k_v, double k_w);
 
+/* The checks both solvers make of a case before they build anything, and the c_v it runs with:
+ * [solver] phases 1 or 2, the rheology's ranges, a two-phase run's densities (rho_s > rho_w > 0) and
+ * drag law; c_v = [consolidation] cv, or, when cv = 0 and a consolidation model is on,
+ * k_v k_w (seed 001 Eq. 7) with the permeability of the drag law at the release porosity
+ * (an error without a drag law). */
+ro_status consol_case_check(const ro_case *c, double porosity, double *cv);
+
 /* Decay rate of the single cosine mode, beta = c_v pi^2 / (4 h^2) (1/s) (seed 001 Eqs. 22-24). */
 double consol_beta(double cv, double h);
 

@@ -837,27 +837,10 @@ static void sph__wall_lines(sph_solver *s)
 ro_status sph_create(sph_solver **out, const ro_case *c, const terrain *t, const release *r)
 {
   *out = NULL;
-  if (c->solver.phases != 1 && c->solver.phases != 2)
-    return ro_error(RO_EINPUT, "[solver] phases = %d: allowed 1 or 2", c->solver.phases);
-  ro_status st = rheo_check(&c->rheology);
+  double cv;
+  ro_status st = consol_case_check(c, r->porosity, &cv);
   if (st != RO_OK) return st;
   const int two = c->solver.phases == 2;
-  if (two) {
-    if (!(c->material.rho_w > 0.0) || !(c->material.rho_s > c->material.rho_w))
-      return ro_error(RO_EINPUT, "[material] rho_s = %g, rho_w = %g: a two-phase run needs "
-                      "rho_s > rho_w > 0", c->material.rho_s, c->material.rho_w);
-    if (c->drag.law != DRAG_NONE && (st = drag_check(&c->drag)) != RO_OK) return st;
-  }
-  double cv = c->consolidation.cv;
-  if (c->consolidation.model != CONSOL_NONE && !(cv > 0.0)) {
-    /* c_v = k_v k_w (seed 001 Eq. 7) with the permeability of the drag law at the release porosity
-     * (as fv.c) */
-    if (c->drag.law == DRAG_NONE)
-      return ro_error(RO_EINPUT, "[consolidation] cv = 0 asks for c_v = k_v k_w, but [drag] law = none "
-                      "gives no permeability k_w: set cv > 0 or a drag law");
-    cv = consol_cv(c->consolidation.k_v,
-                   drag_permeability(&c->drag, c->material.rho_s, c->material.rho_w, r->porosity));
-  }
   const sph_kernel *K = sph_kernel_get(c->sph.kernel);
   if (!K) return ro_error(RO_EINPUT, "[sph] kernel: unknown kernel %d", (int)c->sph.kernel);
   const ro_grid *g = &t->grid;
