@@ -58,7 +58,8 @@ tests_libtestutil_la_CPPFLAGS = $(TEST_CPPFLAGS)
 
 check_PROGRAMS = tests/test_caseio tests/test_terrain tests/test_release tests/test_output \
 	tests/test_rheology tests/test_fv tests/test_drag tests/test_consol tests/test_erosion \
-	tests/test_sph tests/test_riemann
+	tests/test_sph tests/test_riemann \
+	tests/test_conservation
 tests_test_caseio_SOURCES = tests/test_caseio.c tests/testutil.h
 tests_test_caseio_CPPFLAGS = $(TEST_CPPFLAGS)
 tests_test_caseio_LDADD = $(TEST_LIBS)
@@ -97,6 +98,9 @@ tests_test_sph_SOURCES = tests/test_sph.c tests/testutil.h tests/sim.h \
 	src/common/exact.c src/common/exact.h
 tests_test_sph_CPPFLAGS = $(TEST_CPPFLAGS)
 tests_test_sph_LDADD = $(TEST_LIBS)
+tests_test_conservation_SOURCES = tests/test_conservation.c tests/testutil.h
+tests_test_conservation_CPPFLAGS = $(TEST_CPPFLAGS)
+tests_test_conservation_LDADD = $(TEST_LIBS)
 
 TESTS = $(check_PROGRAMS) tests/test_cli.sh tests/test_refusals.sh
 else

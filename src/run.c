@@ -140,6 +140,8 @@ ro_status run_case(const ro_case *c, const char *out_path, run_summary *sum)
 
   sv->diag(sol, &d);
   sum->steps = sv->steps(sol);
+  sum->redone = sv->redone ? sv->redone(sol) : 0;
+  sum->volume_clipped = d.volume_clipped;
   sum->wall = ro_wall_time() - wall0;
   sum->t_final = sv->time(sol);
   sum->mass_error = d.mass_error;

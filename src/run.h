@@ -8,6 +8,8 @@
 
 typedef struct {
   long steps;
+  long redone;            /* steps redone with a smaller dt (positivity, FV) */
+  double volume_clipped;  /* m^3 of negative depth set to zero (FV) */
   double wall;            /* s */
   double t_final;         /* s */
   double mass_error;      /* relative */

@@ -58,6 +58,9 @@ static void print_summary(const run_summary *s)
           "  maximum speed                %.3f m/s\n"
           "  output                       %s\n",
           s->steps, s->t_final, s->wall, s->mass_error, s->runout, s->max_speed, s->output);
+  if (s->redone > 0 || s->volume_clipped > 0.0)
+    fprintf(stderr, "  positivity                   %ld steps redone as half steps; %.3g m^3 of negative depth clipped\n",
+            s->redone, s->volume_clipped);
 }
 
 int main(int argc, char **argv)

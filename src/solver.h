@@ -27,6 +27,7 @@ typedef struct {
   ro_status (*step)(void *s, double dt_limit, double *dt_taken);
   double (*time)(const void *s);  /* simulated time (s) */
   long (*steps)(const void *s);   /* steps taken */
+  long (*redone)(const void *s);  /* steps redone with a smaller dt (NULL: the solver never redoes one) */
   /* the current fields on the DEM grid (arrays owned by the solver, valid until the next call) */
   void (*frame)(void *s, output_frame *fr);
   void (*diag)(void *s, output_diag *d);

@@ -369,7 +369,9 @@ static void t_erosion_slab(void **state)
   fv_diag(s.fv, &d);
   print_message("eroded %.3f m^3, relative mass error %.3e\n", fv_eroded_volume(s.fv), d.mass_error);
   assert_true(fv_eroded_volume(s.fv) > 0.5 * s.r.volume);
-  assert_true(fabs(d.mass_error) < 1e-13);
+  /* round-off: the volume is a sum over 3600 cells, so its own error is up to ~3600 eps relative
+   * (4e-13); measured 1.5e-13 at 5 s (and 1.2e-13 at 4 s before the open edge stopped admitting mass) */
+  assert_true(fabs(d.mass_error) < 5e-13);
   sim_close(&s);
 }
 

@@ -66,6 +66,9 @@ static void make_frames(void)
     d->diag.kinetic_energy = 12345.678 * (f + 1);
     d->diag.front_position = 100.0 + 2.5 * f;
     d->diag.mean_speed = 0.1 * (f + 1) + 1.0 / 3.0;
+    d->diag.volume_outflow = 0.5 * f;
+    d->diag.volume_eroded = 0.25 * f + 1.0 / 7.0;
+    d->diag.volume_clipped = 1e-15 * f;
     d->diag.max_speed = 3.0 + f * 0.2;
   }
 }
@@ -363,7 +366,8 @@ static void check_storage(int ncid, const char *name, int deflate)
 static void check_diagnostics(int ncid, size_t nt)
 {
   static const char *const names[] = {"volume", "volume_solid", "volume_fluid", "mass_error",
-                                      "kinetic_energy", "front_position", "mean_speed"};
+                                      "kinetic_energy", "front_position", "mean_speed",
+                                      "volume_outflow", "volume_eroded", "volume_clipped"};
   for (size_t v = 0; v < sizeof names / sizeof names[0]; v++) {
     double got[NFRAME];
     int id = var_id(ncid, names[v]);
@@ -371,7 +375,8 @@ static void check_diagnostics(int ncid, size_t nt)
     for (size_t f = 0; f < nt; f++) {
       const output_diag *d = &frames[f].diag;
       const double expect[] = {d->volume, d->volume_solid, d->volume_fluid, d->mass_error,
-                               d->kinetic_energy, d->front_position, d->mean_speed};
+                               d->kinetic_energy, d->front_position, d->mean_speed,
+                               d->volume_outflow, d->volume_eroded, d->volume_clipped};
       assert_close(got[f], expect[v], 0.0, 0.0);
     }
   }
@@ -414,7 +419,7 @@ static void t_one_phase_layout(void **state)
 
   assert_int_equal(nc_open(nc, NC_NOWRITE, &ncid), NC_NOERR);
   check_dims_coords(ncid, NFRAME);
-  check_all_attributes(ncid, 0, 17); /* elevation, 5 fields, 4 maps, 7 diagnostics */
+  check_all_attributes(ncid, 0, 20); /* elevation, 5 fields, 4 maps, 10 diagnostics */
   check_elevation(ncid);
   check_field(ncid, "depth", offsetof(frame_data, depth), 0);
   check_field(ncid, "velocity_x", offsetof(frame_data, vx), 0);
@@ -467,7 +472,7 @@ static void t_two_phase_crs(void **state)
 
   assert_int_equal(nc_open(nc, NC_NOWRITE, &ncid), NC_NOERR);
   check_dims_coords(ncid, NFRAME);
-  check_all_attributes(ncid, 1, 24); /* + 7 two-phase fields */
+  check_all_attributes(ncid, 1, 27); /* + 7 two-phase fields */
   assert_true(has_var(ncid, "crs"));
   {
     int id = var_id(ncid, "crs"), ndims;
@@ -521,10 +526,10 @@ static void t_csv(void **state)
   assert_non_null(in);
   assert_non_null(fgets(line, sizeof line, in));
   assert_string_equal(line, "time,volume,volume_solid,volume_fluid,mass_error,kinetic_energy,"
-                            "front_position,mean_speed,max_speed\n");
+                            "front_position,mean_speed,volume_outflow,volume_eroded,volume_clipped,max_speed\n");
   while (fgets(line, sizeof line, in)) {
     const output_diag *d;
-    double expect[9];
+    double expect[12];
     char *p = line, *end;
     assert_true(rows < NFRAME);
     d = &frames[rows].diag;
@@ -536,12 +541,15 @@ static void t_csv(void **state)
     expect[5] = d->kinetic_energy;
     expect[6] = d->front_position;
     expect[7] = d->mean_speed;
-    expect[8] = d->max_speed;
-    for (int c = 0; c < 9; c++) {
+    expect[8] = d->volume_outflow;
+    expect[9] = d->volume_eroded;
+    expect[10] = d->volume_clipped;
+    expect[11] = d->max_speed;
+    for (int c = 0; c < 12; c++) {
       double v = strtod(p, &end);
       assert_true(end != p);
       assert_close(v, expect[c], 1e-9, 0.0); /* %.10g */
-      assert_true(*end == (c < 8 ? ',' : '\n'));
+      assert_true(*end == (c < 11 ? ',' : '\n'));
       p = end + 1;
     }
     rows++;
@@ -806,7 +814,7 @@ static void t_nodes(void **state)
   assert_int_equal(nc_inq_dimid(ncid, "node", &dim), NC_NOERR);
   assert_int_equal(nc_inq_dimlen(ncid, dim, &len), NC_NOERR);
   assert_int_equal(len, NN);
-  check_all_attributes(ncid, 0, 17 + 8); /* the one-phase variables, 7 node fields, node_volume */
+  check_all_attributes(ncid, 0, 20 + 8); /* the one-phase variables, 7 node fields, node_volume */
   {
     const char *names[] = {"node_x", "node_y", "node_velocity_x", "node_velocity_y", "node_depth"};
     const double *src[5][2] = {{x[0], x[1]}, {y[0], y[1]}, {vx[0], vx[1]}, {vy[0], vy[1]},

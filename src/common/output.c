@@ -32,7 +32,7 @@
 
 #define OUTPUT_CSV_HEADER                                                                          \
   "time,volume,volume_solid,volume_fluid,mass_error,kinetic_energy,front_position,mean_speed,"     \
-  "max_speed\n"
+  "volume_outflow,volume_eroded,volume_clipped,max_speed\n"
 
 /* Data variables apart from elevation, in the order they are defined. */
 enum {
@@ -45,7 +45,7 @@ enum {
   OV_MAX_DEPTH, OV_MAX_SPEED, OV_MAX_PRESSURE, OV_DEPOSIT,
   /* diagnostics (time) */
   OV_VOLUME, OV_VOLUME_SOLID, OV_VOLUME_FLUID, OV_MASS_ERROR, OV_KINETIC_ENERGY,
-  OV_FRONT_POSITION, OV_MEAN_SPEED,
+  OV_FRONT_POSITION, OV_MEAN_SPEED, OV_VOLUME_OUTFLOW, OV_VOLUME_ERODED, OV_VOLUME_CLIPPED,
   OV_COUNT
 };
 
@@ -100,6 +100,11 @@ static const out_var out_vars[OV_COUNT] = {
                            SHAPE_DIAG, 0},
     [OV_MEAN_SPEED] = {"mean_speed", "volume-weighted mean speed of the moving mass", "m s-1",
                        SHAPE_DIAG, 0},
+    [OV_VOLUME_OUTFLOW] = {"volume_outflow", "volume that has left through open edges and open cells",
+                           "m3", SHAPE_DIAG, 0},
+    [OV_VOLUME_ERODED] = {"volume_eroded", "bulk volume entrained from the bed", "m3", SHAPE_DIAG, 0},
+    [OV_VOLUME_CLIPPED] = {"volume_clipped", "negative depth set to zero by the scheme", "m3", SHAPE_DIAG,
+                           0},
 };
 
 typedef struct {
@@ -631,6 +636,9 @@ ro_status output_write(output_file *f, double t, const output_frame *fr, const o
   diag[OV_KINETIC_ENERGY - OV_FIRST_DIAG] = d->kinetic_energy;
   diag[OV_FRONT_POSITION - OV_FIRST_DIAG] = d->front_position;
   diag[OV_MEAN_SPEED - OV_FIRST_DIAG] = d->mean_speed;
+  diag[OV_VOLUME_OUTFLOW - OV_FIRST_DIAG] = d->volume_outflow;
+  diag[OV_VOLUME_ERODED - OV_FIRST_DIAG] = d->volume_eroded;
+  diag[OV_VOLUME_CLIPPED - OV_FIRST_DIAG] = d->volume_clipped;
   for (int v = OV_FIRST_DIAG; v < OV_COUNT; v++)
     if ((rc = nc_put_vara_double(f->ncid, f->var[v], start, count, &diag[v - OV_FIRST_DIAG])) !=
         NC_NOERR)

@@ -30,41 +30,77 @@ static void fv__copy_rows(const fv_solver *s, double *dst, const double *src)
   }
 }
 
-/* The CFL time step over the wet cells, never above dt_max and dt_limit (deterministic: max is
- * order-independent). */
+/* The time step over the wet cells, never above dt_max and dt_limit (deterministic: max is
+ * order-independent): the CFL condition dt ((|u| + c) / dx + (|v| + c) / dy) <= cfl, and the same
+ * bound on the speed the bed-slope gravity g_c |grad z| adds over the step,
+ * dt^2 (g_c |z_x| / dx + g_c |z_y| / dy) <= cfl, which limits the step of a layer that starts from
+ * rest on a slope (docs/numerics.md, "Time step and positivity"). */
 static double fv__cfl_dt(const fv_solver *s, double dt_limit)
 {
   const int nph = s->nph;
-  double rate = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : rate)
+  double rate = 0.0, acc = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : rate, acc)
   for (ptrdiff_t j = 0; j < s->ny; ++j)
     for (ptrdiff_t i = s->wlo[j]; i <= s->whi[j]; ++i) {
       const ptrdiff_t p = fv__P(s, i, j);
       const double H = fv__htot(s, p);
       if (H <= s->h_dry) continue;
       const double c = sqrt(s->gc[p] * H);
-      for (int a = 0; a < nph; ++a) {
-        const double h = s->h[a][p];
+      const double a = s->gc[p] * (fabs(s->zx[p]) / s->dx + fabs(s->zy[p]) / s->dy);
+      if (a > acc) acc = a;
+      for (int k = 0; k < nph; ++k) {
+        const double h = s->h[k][p];
         if (h <= s->h_dry) continue;
-        const double r = (fabs(s->hu[a][p] / h) + c) / s->dx + (fabs(s->hv[a][p] / h) + c) / s->dy;
+        const double r = (fabs(s->hu[k][p] / h) + c) / s->dx + (fabs(s->hv[k][p] / h) + c) / s->dy;
         if (r > rate) rate = r;
       }
     }
   double dt = rate > 0.0 ? s->cfl / rate : s->dt_max;
+  if (acc > 0.0 && dt * dt * acc > s->cfl) dt = sqrt(s->cfl / acc);
   if (dt > s->dt_max) dt = s->dt_max;
   if (dt > dt_limit) dt = dt_limit;
   return dt;
 }
 
-/* The hyperbolic step with the in-stage sources over dt: SSP-RK2 (order 2) or forward Euler
- * (order 1); books the outflow and the clipped depth. */
-static ro_status fv__advance(fv_solver *s, double dt)
+/* The state of the active rows into the redo buffers (fv__save) and back (fv__restore), with the
+ * consolidation columns (their step-start copy colp0 is made by fv__advance_once). */
+static void fv__save(fv_solver *s)
+{
+  for (int a = 0; a < s->nph; ++a) {
+    fv__copy_rows(s, s->bh[a], s->h[a]);
+    fv__copy_rows(s, s->bhu[a], s->hu[a]);
+    fv__copy_rows(s, s->bhv[a], s->hv[a]);
+  }
+  fv__copy_rows(s, s->bhp, s->hp);
+}
+
+static void fv__restore(fv_solver *s)
+{
+  for (int a = 0; a < s->nph; ++a) {
+    fv__copy_rows(s, s->h[a], s->bh[a]);
+    fv__copy_rows(s, s->hu[a], s->bhu[a]);
+    fv__copy_rows(s, s->hv[a], s->bhv[a]);
+  }
+  fv__copy_rows(s, s->hp, s->bhp);
+  if (s->cols)
+    for (ptrdiff_t j = 0; j < s->ny; ++j)
+      if (s->hi[j] >= s->lo[j])
+        memcpy(consol_column(s->cols, j * s->nx + s->lo[j]), s->colp0 + (j * s->nx + s->lo[j]) * s->nz,
+               (size_t)((s->hi[j] - s->lo[j] + 1) * s->nz) * sizeof(double));
+}
+
+/* One attempt at the hyperbolic step with the in-stage sources over dt: SSP-RK2 (order 2) or
+ * forward Euler (order 1). *clip: the negative depth the stages clipped (m, summed over the cells),
+ * out[]: the outflow volume rate per phase (m^3/s). */
+static ro_status fv__advance_once(fv_solver *s, double dt, double *clip, double out[FV_NPH])
 {
   const int nph = s->nph;
-  double out[FV_NPH] = {0.0, 0.0}, clip;
   /* U: the state; V: the second buffer (U1 of the first stage) */
   const fv__state U = {{s->h[0], s->h[1]}, {s->hu[0], s->hu[1]}, {s->hv[0], s->hv[1]}, s->hp};
   const fv__state V = {{s->nh[0], s->nh[1]}, {s->nhu[0], s->nhu[1]}, {s->nhv[0], s->nhv[1]}, s->nhp};
+  out[0] = out[1] = 0.0;
+  for (ptrdiff_t j = 0; j < s->ny; ++j)
+    if (s->hi[j] >= s->lo[j]) s->cell_updates += (double)(s->hi[j] - s->lo[j] + 1);
   if (s->cols) {
     fv__copy_rows(s, s->h00, s->h[0]);
     for (ptrdiff_t j = 0; j < s->ny; ++j)
@@ -76,11 +112,11 @@ static ro_status fv__advance(fv_solver *s, double dt)
   if (s->order >= 2) {
     /* U1 = I(U + dt L(U)) into V; U^{n+1} = I(U/2 + (U1 + dt L(U1))/2) over U, in place */
     double o1[FV_NPH] = {0.0, 0.0}, o2[FV_NPH] = {0.0, 0.0};
-    clip = fv__stage(s, dt, 0.0, &U, &U, &V, 1, s->h00, o1);
-    clip += fv__stage(s, dt, 0.5, &V, &U, &U, 0, s->h00, o2);
+    *clip = fv__stage(s, dt, 0.0, &U, &U, &V, 1, s->h00, o1);
+    *clip += fv__stage(s, dt, 0.5, &V, &U, &U, 0, s->h00, o2);
     for (int a = 0; a < nph; ++a) out[a] = 0.5 * (o1[a] + o2[a]);
   } else {
-    clip = fv__stage(s, dt, 0.0, &U, &U, &V, 1, s->h00, out);
+    *clip = fv__stage(s, dt, 0.0, &U, &U, &V, 1, s->h00, out);
     for (int a = 0; a < nph; ++a) {
       fv__copy_rows(s, s->h[a], s->nh[a]);
       fv__copy_rows(s, s->hu[a], s->nhu[a]);
@@ -88,8 +124,35 @@ static ro_status fv__advance(fv_solver *s, double dt)
     }
     fv__copy_rows(s, s->hp, s->nhp);
   }
-  for (int a = 0; a < nph; ++a) s->outflow[a] += out[a] * dt;
-  s->clipped += clip * s->dx * s->dy;
+  return RO_OK;
+}
+
+/* The hyperbolic step over dt, positive: an attempt whose stages had to clip negative depths of
+ * more than FV_CLIP_TOL of the volume (the release plus what erosion added) is undone and the step
+ * is taken as two half steps instead, at most FV_MAX_HALVINGS times over; books the outflow and the
+ * clipped volume of the accepted steps. */
+static ro_status fv__advance(fv_solver *s, double dt, int halvings)
+{
+  double out[FV_NPH], clip = 0.0;
+  fv__save(s);
+  ro_status st = fv__advance_once(s, dt, &clip, out);
+  if (st != RO_OK) return st;
+  const double vclip = clip * s->dx * s->dy;
+  const double vref = s->volume0[0] + s->volume0[1] + s->eroded[0] + s->eroded[1];
+  if (vclip > FV_CLIP_TOL * vref) {
+    if (halvings >= FV_MAX_HALVINGS)
+      return ro_error(RO_EUNSTABLE,
+                      "fv: the time step collapsed at t = %.6g s (step %ld): a step of dt = %.3g s still "
+                      "needs %.3g m^3 of negative depth clipped",
+                      s->t, s->steps, dt, vclip);
+    fv__restore(s);
+    s->redone++;
+    if ((st = fv__advance(s, 0.5 * dt, halvings + 1)) != RO_OK) return st;
+    fv__ranges(s);
+    return fv__advance(s, 0.5 * dt, halvings + 1);
+  }
+  for (int a = 0; a < s->nph; ++a) s->outflow[a] += out[a] * dt;
+  s->clipped += vclip;
   return RO_OK;
 }
 
@@ -130,8 +193,6 @@ static ro_status fv__check_state(fv_solver *s, double dt)
 ro_status fv_step(fv_solver *s, double dt_limit, double *dt_taken)
 {
   fv__ranges(s);
-  for (ptrdiff_t j = 0; j < s->ny; ++j)
-    if (s->hi[j] >= s->lo[j]) s->cell_updates += (double)(s->hi[j] - s->lo[j] + 1);
   const double dt = fv__cfl_dt(s, dt_limit);
   /* erosion, consolidation and (one phase) the basal stress by Strang splitting around the step */
   const int consol = s->consol.model != CONSOL_NONE;
@@ -139,7 +200,7 @@ ro_status fv_step(fv_solver *s, double dt_limit, double *dt_taken)
   if (s->erodible) fv__erosion(s, 0.5 * dt);
   if (consol && (st = fv__consolidation(s, 0.5 * dt)) != RO_OK) return st;
   if (s->nph == 1) fv__friction(s, 0.5 * dt, 0);
-  if ((st = fv__advance(s, dt)) != RO_OK) return st;
+  if ((st = fv__advance(s, dt, 0)) != RO_OK) return st;
   if (s->nph == 1) fv__friction(s, 0.5 * dt, 1);
   if (consol && (st = fv__consolidation(s, 0.5 * dt)) != RO_OK) return st;
   if (s->erodible) fv__erosion(s, 0.5 * dt);

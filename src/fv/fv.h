@@ -31,6 +31,10 @@ ro_status fv_step(fv_solver *s, double dt_limit, double *dt_taken);
 /* Simulated time (s), number of steps taken. */
 double fv_time(const fv_solver *s);
 long fv_steps(const fv_solver *s);
+
+/* Hyperbolic steps redone as two half steps because they would have clipped negative depths
+ * (docs/numerics.md, "Time step and positivity"). */
+long fv_redone_steps(const fv_solver *s);
 /* Cells advanced by the steps so far (the active region of each step: wet cells and a margin);
  * one cell update is one full time step of one cell. For throughput benchmarks. */
 double fv_cell_updates(const fv_solver *s);

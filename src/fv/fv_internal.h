@@ -22,6 +22,11 @@
 
 #define FV_HALO 2
 
+/* A hyperbolic step whose stages clip more negative depth than this fraction of the volume is
+ * redone as two half steps, at most FV_MAX_HALVINGS times over (fv.c, docs/numerics.md). */
+#define FV_CLIP_TOL 1e-13
+#define FV_MAX_HALVINGS 40
+
 struct fv_solver {
   /* parameters */
   ptrdiff_t nx, ny, W;       /* W = nx + 2 * halo: padded row length */
@@ -61,6 +66,9 @@ struct fv_solver {
    * mass flux */
   double *h[FV_NPH], *hu[FV_NPH], *hv[FV_NPH], *hp;
   double *nh[FV_NPH], *nhu[FV_NPH], *nhv[FV_NPH], *nhp;
+  /* the state of the active rows at the start of an attempted hyperbolic step, restored when the
+   * step is redone as two half steps (fv.c, fv__advance) */
+  double *bh[FV_NPH], *bhu[FV_NPH], *bhv[FV_NPH], *bhp;
   double *tdef;              /* one phase: friction time deferred to the second half-step (s) */
   /* primitives of wet phases, per stage */
   double *pu[FV_NPH], *pv[FV_NPH], *pp;
@@ -87,7 +95,8 @@ struct fv_solver {
   long steps;
   double cell_updates;       /* cells touched by the steps so far (the active region of each step) */
   double volume0[FV_NPH], outflow[FV_NPH], eroded[FV_NPH];
-  double clipped;
+  double clipped;            /* negative depth clipped by the accepted steps (m^3; round-off) */
+  long redone;               /* hyperbolic steps redone as two half steps (positivity) */
   diag_origin origin;        /* highest release cell, front threshold */
   /* erosion (seed 003; Hungr's law through src/common/erosion) */
   erosion_params erosion;

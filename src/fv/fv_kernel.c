@@ -1,6 +1,7 @@
 /* fv_kernel.c -- the fused stage kernel of the finite-volume solver (fv_internal.h; docs/numerics.md). */
 #include "fv/fv_internal.h"
 
+#include <assert.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -273,11 +274,14 @@ static inline void fv__face_load(const fv__ws *w, int sl, int sd, ptrdiff_t p, f
   f->p = w->fv[sl][sd][FV_QP][p];
 }
 
-/* The general (scalar) path for a face with at least one side outside the domain: a wall reflects
- * (mirror state, no mass flux), an open edge transmits outgoing flow only (the outer state is the
- * inside state with an inward normal velocity set to zero). Fluxes into F; returns the mass flux per
- * phase leaving through an open face (per unit face length) in out[]. ka, kb: kinds of the low and
- * high cell; FL: face value of the low cell's high side, FR: of the high cell's low side. */
+/* The general (scalar) path for a face with at least one side outside the domain. A wall reflects:
+ * the outer state is the mirror of the inside face value, and the face carries no mass, tangential
+ * momentum or tracer. An open edge (or open nodata cell) lets mass out and never in: per phase, the
+ * outer state is the inside face value itself (zero gradient) while that phase's normal velocity
+ * points out of the domain, so the face carries the phase's physical flux; a phase whose velocity
+ * points in (or is zero) sees a wall. Fluxes into F; returns the mass flux per phase leaving
+ * through an open face (per unit face length, >= 0) in out[]. ka, kb: kinds of the low and high
+ * cell; FL: face value of the low cell's high side, FR: of the high cell's low side. */
 static void fv__face_flux_bnd(const fv_solver *s, unsigned char ka, unsigned char kb, double g,
                               const fv_face *FL, const fv_face *FR, double *F, double *out)
 {
@@ -289,20 +293,37 @@ static void fv__face_flux_bnd(const fv_solver *s, unsigned char ka, unsigned cha
   const int inside_low = ka == TERRAIN_INSIDE;
   const fv_face *in = inside_low ? FL : FR;
   const unsigned char other = inside_low ? kb : ka;
-  fv_face M = *in;
   const double sg = inside_low ? 1.0 : -1.0; /* outward normal sign */
-  const int wall = other == TERRAIN_WALL;
-  for (int q = 0; q < nph; ++q) M.un[q] = wall ? -in->un[q] : (sg * in->un[q] > 0.0 ? in->un[q] : 0.0);
-  const fv_face *L = inside_low ? in : &M, *R = inside_low ? &M : in;
+  int leaves[FV_NPH] = {0, 0}, any = 0;
+  if (other == TERRAIN_OPEN)
+    for (int q = 0; q < nph; ++q) any |= leaves[q] = sg * in->un[q] > 0.0;
+  /* the wall: mirror state */
+  fv_face M = *in;
+  for (int q = 0; q < nph; ++q) M.un[q] = -in->un[q];
   double hsL[FV_NPH], hsR[FV_NPH];
-  fv_hydrostatic(nph, L, R, hsL, hsR);
-  const double cL = sqrt(g * fv_hsum(nph, hsL)), cR = sqrt(g * fv_hsum(nph, hsR));
-  fv_face_flux(s->flux, nph, s->r, g, L, hsL, cL, R, hsR, cR, F);
-  if (wall) {
+  {
+    const fv_face *L = inside_low ? in : &M, *R = inside_low ? &M : in;
+    fv_hydrostatic(nph, L, R, hsL, hsR);
+    const double cL = sqrt(g * fv_hsum(nph, hsL)), cR = sqrt(g * fv_hsum(nph, hsR));
+    fv_face_flux(s->flux, nph, s->r, g, L, hsL, cL, R, hsR, cR, F);
     for (int q = 0; q < nph; ++q) F[FV_FH + q] = F[FV_FT + q] = 0.0;
     F[FV_FP] = 0.0;
-  } else {
-    for (int q = 0; q < nph; ++q) out[q] = sg * F[FV_FH + q];
+  }
+  if (!any) return;
+  /* the phases that leave: the flux between the inside face value and its copy */
+  double T[FV_NF];
+  fv_hydrostatic(nph, in, in, hsL, hsR);
+  const double c = sqrt(g * fv_hsum(nph, hsL));
+  fv_face_flux(s->flux, nph, s->r, g, in, hsL, c, in, hsR, c, T);
+  for (int q = 0; q < nph; ++q) {
+    if (!leaves[q]) continue;
+    F[FV_FH + q] = T[FV_FH + q];
+    F[FV_FNA + q] = T[FV_FNA + q];
+    F[FV_FNB + q] = T[FV_FNB + q];
+    F[FV_FT + q] = T[FV_FT + q];
+    if (q == 0) F[FV_FP] = T[FV_FP];
+    out[q] = sg * F[FV_FH + q];
+    assert(out[q] >= 0.0); /* mass never enters through an open face */
   }
 }
 

@@ -115,6 +115,9 @@ void fv_diag(fv_solver *s, output_diag *d)
   const ro_grid g = fv__grid(s);
   d->front_position = diag_front(&g, s->out_h, s->origin.h_front, fv__all(s));
   d->mean_speed = hsum > 0.0 ? hs / hsum : 0.0;
+  d->volume_outflow = s->outflow[0] + s->outflow[1];
+  d->volume_eroded = s->eroded[0] + s->eroded[1];
+  d->volume_clipped = s->clipped;
   d->max_speed = vmax;
 }
 

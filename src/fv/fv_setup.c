@@ -12,11 +12,11 @@ static void fv__free_all(fv_solver *s)
 {
   if (!s) return;
   for (int a = 0; a < FV_NPH; ++a) {
-    double *arrs[] = {s->h[a], s->hu[a], s->hv[a], s->nh[a], s->nhu[a], s->nhv[a], s->pu[a], s->pv[a],
-                      s->row_ox[a], s->row_oy[a]};
+    double *arrs[] = {s->h[a], s->hu[a], s->hv[a], s->nh[a], s->nhu[a], s->nhv[a], s->bh[a], s->bhu[a],
+                      s->bhv[a], s->pu[a], s->pv[a], s->row_ox[a], s->row_oy[a]};
     for (size_t k = 0; k < sizeof arrs / sizeof arrs[0]; ++k) free(arrs[k]);
   }
-  double *arrs[] = {s->hp,      s->nhp,     s->tdef,   s->pp,     s->ins,    s->gfx,
+  double *arrs[] = {s->hp,      s->nhp,     s->bhp,    s->tdef,   s->pp,     s->ins,    s->gfx,
                     s->gfy,     s->fxh0,    s->fyh0,   s->h00,    s->row_clip, s->row_w,
                     s->z,       s->zx,      s->zy,     s->gc,     s->cth,    s->row_sum,
                     s->row_sum2, s->out_h,  s->out_u,  s->out_v,  s->out_p,  s->out_hs,
@@ -54,6 +54,7 @@ double fv_time(const fv_solver *s) { return s->t; }
 double fv_cell_updates(const fv_solver *s) { return s->cell_updates; }
 double fv_eroded_volume(const fv_solver *s) { return s->eroded[0] + s->eroded[1]; }
 long fv_steps(const fv_solver *s) { return s->steps; }
+long fv_redone_steps(const fv_solver *s) { return s->redone; }
 double fv_density(const fv_solver *s) { return s->rho; }
 int fv_phases(const fv_solver *s) { return s->nph; }
 
@@ -189,13 +190,14 @@ static int fv__allocate(fv_solver *s)
   const ptrdiff_t np = s->W * (s->ny + 2 * FV_HALO), nc = s->nx * s->ny;
   int ok = 1;
   for (int a = 0; a < s->nph; ++a) {
-    double **arrs[] = {&s->h[a], &s->hu[a], &s->hv[a], &s->nh[a], &s->nhu[a], &s->nhv[a], &s->pu[a], &s->pv[a]};
+    double **arrs[] = {&s->h[a],  &s->hu[a],  &s->hv[a],  &s->nh[a], &s->nhu[a], &s->nhv[a],
+                       &s->bh[a], &s->bhu[a], &s->bhv[a], &s->pu[a], &s->pv[a]};
     for (size_t k = 0; k < sizeof arrs / sizeof arrs[0]; ++k) ok = ok && fv__alloc(arrs[k], np);
   }
   for (int a = 0; a < FV_NPH; ++a) ok = ok && fv__alloc(&s->row_ox[a], s->ny + 1) && fv__alloc(&s->row_oy[a], s->ny + 1);
   ok = ok && fv__alloc(&s->row_clip, s->ny + 1) && fv__alloc(&s->row_w, s->ny + 2);
   {
-    double **arrs[] = {&s->hp, &s->nhp, &s->tdef, &s->pp, &s->ins, &s->gfx, &s->gfy, &s->z, &s->zx, &s->zy,
+    double **arrs[] = {&s->hp, &s->nhp, &s->bhp, &s->tdef, &s->pp, &s->ins, &s->gfx, &s->gfy, &s->z, &s->zx, &s->zy,
                        &s->gc, &s->cth};
     for (size_t k = 0; k < sizeof arrs / sizeof arrs[0]; ++k) ok = ok && fv__alloc(arrs[k], np);
     double **cmp[] = {&s->out_h, &s->out_u, &s->out_v, &s->out_p};

@@ -13,6 +13,7 @@ static void fvt_destroy(void *s) { fv_free(s); }
 static ro_status fvt_step(void *s, double lim, double *dt) { return fv_step(s, lim, dt); }
 static double fvt_time(const void *s) { return fv_time(s); }
 static long fvt_steps(const void *s) { return fv_steps(s); }
+static long fvt_redone(const void *s) { return fv_redone_steps(s); }
 static void fvt_frame(void *s, output_frame *fr) { fv_frame(s, fr); }
 static void fvt_diag(void *s, output_diag *d) { fv_diag(s, d); }
 static double fvt_runout(void *s) { return fv_runout(s); }
@@ -26,6 +27,7 @@ const ro_solver fv_solver_table = {
     .step = fvt_step,
     .time = fvt_time,
     .steps = fvt_steps,
+    .redone = fvt_redone,
     .frame = fvt_frame,
     .diag = fvt_diag,
     .runout = fvt_runout,

@@ -1868,6 +1868,9 @@ void sph_diag(sph_solver *s, output_diag *d)
   d->front_position = diag_front(&s->bed.grid, s->out_h, s->origin.h_front, sph__gridded(s));
   d->mean_speed = hsum > 0.0 ? hs / hsum : 0.0;
   d->max_speed = vmax;
+  d->volume_outflow = s->outflow;
+  d->volume_eroded = s->eroded[0] + s->eroded[1];
+  d->volume_clipped = 0.0; /* node volumes are never clipped */
 }
 
 double sph_runout(sph_solver *s)
