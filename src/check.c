@@ -67,6 +67,17 @@ static ro_status check__params(const ro_case *c)
                        "[solver] method = %s; allowed with it: flux = hll (the default)",
                        caseio_value(c, "solver", "method", v1, sizeof v1));
 
+  /* slope_correction = false is the older name of frame = vertical */
+  if (!c->solver.slope_correction && c->solver.frame == FRAME_BED_NORMAL)
+    return caseio_fail(c, RO_EINPUT, "solver", "slope_correction",
+                       "is the older spelling of frame = vertical, and [solver] frame = %s; allowed with it: "
+                       "slope_correction = true (the default)",
+                       caseio_value(c, "solver", "frame", v1, sizeof v1));
+  if (c->release.depth_normal && c->release.kind == RELEASE_LEVEL)
+    return caseio_fail(c, RO_EINPUT, "release", "depth_normal",
+                       "a level release is a free-surface elevation, its depths are vertical, and [release] "
+                       "type = level; allowed with it: depth_normal = false (the default)");
+
   /* drag acts between the phases */
   if (!two && c->drag.law != DRAG_NONE)
     return caseio_fail(c, RO_EINPUT, "drag", "law",

@@ -71,6 +71,7 @@ ro_status run_case(const ro_case *c, const char *out_path, run_summary *sum)
   output_meta meta = {
       .title = c->output.title[0] ? c->output.title : NULL,
       .solver = sv->name,
+      .frame = ro_frame_name(ro_frame_of(&c->solver)),
       .case_text = c->text ? c->text : "",
       .case_path = c->path,
       .two_phase = c->solver.phases == 2,

@@ -14,7 +14,7 @@
 #include "caseio.h"
 #include "status.h"
 
-#define N_KEYS 85 /* keys in the table of caseio.c and in docs/case-file.md */
+#define N_KEYS 87 /* keys in the table of caseio.c and in docs/case-file.md */
 
 /* ---- helpers ---- */
 
@@ -353,6 +353,7 @@ static const char full_case[] =
     "pore_pressure = 0.8\n"
     "boxes = 0 1 0 1 1 0.3\n"
     "level = 12\n"
+    "depth_normal = yes\n"
     "\n"
     "[material]\n"
     "rho_s = 2650\n"
@@ -407,6 +408,7 @@ static const char full_case[] =
     "order = 1\n"
     "limiter = minmod\n"
     "flux = rusanov\n"
+    "frame = vertical\n"
     "slope_correction = off\n"
     "threads = 4\n"
     "stop_speed = 0.02\n"

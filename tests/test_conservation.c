@@ -393,6 +393,7 @@ static void t_random_cases(void **state)
 int main(void)
 {
   ro_test_fp_traps(0);
+  if (getenv("RO_TEST_ONLY")) cmocka_set_test_filter(getenv("RO_TEST_ONLY")); /* docs/hacking.md */
   ro_log_set_level(RO_LOG_QUIET);
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(t_fv_edges_one_phase), cmocka_unit_test(t_fv_edges_two_phases),

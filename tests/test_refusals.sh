@@ -72,6 +72,8 @@ voellmy_xi_zero|2|rheology.xi|[rheology] xi = 0: out of range|allowed|-|[rheolog
 darcy_conductivity_zero|2|drag.conductivity|[drag] conductivity = 0: out of range|allowed|-|[solver]\nphases = 2\n[drag]\nlaw = darcy\nconductivity = 0\n
 sph_kappa_zero|2|sph.kappa|[sph] kappa = 0: out of range|allowed|-|[solver]\nmethod = sph\n[sph]\nkappa = 0\n
 sph_flux|2|solver.flux|[solver] flux = rusanov: the Riemann solver of the face fluxes belongs to the finite-volume solver|allowed|-|[solver]\nmethod = sph\nflux = rusanov\n
+frame_slope_correction|2|solver.slope_correction|[solver] slope_correction = false: is the older spelling of frame = vertical|allowed|-|[solver]\nframe = bed_normal\nslope_correction = false\n
+level_depth_normal|2|release.depth_normal|[release] depth_normal = true: a level release is a free-surface elevation|allowed|s/type = box/type = level/|[release]\ndepth_normal = yes\nlevel = 40\n
 sph_kernel_unknown|2|sph.kernel|[sph] kernel = gauss: unknown value|allowed|-|[solver]\nmethod = sph\n[sph]\nkernel = gauss\n
 sph_spacing_negative|2|sph.spacing|[sph] spacing = -1: out of range|allowed|-|[solver]\nmethod = sph\n[sph]\nspacing = -1\n
 release_empty_box|2|release.x_max|[release] x_min = 2, x_max = 1: empty box||s/^x_max = 10/x_max = 1/|

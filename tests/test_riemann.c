@@ -36,8 +36,8 @@ static void flux_of(fv_flux_kind k, int nph, double r, const fv_face *L, const f
   double hsL[FV_NPH], hsR[FV_NPH];
   fv_hydrostatic(nph, L, R, hsL, hsR);
   const double cL = sqrt(G * fv_hsum(nph, hsL)), cR = sqrt(G * fv_hsum(nph, hsR));
-  if (nph == 1) fv_face_flux(k, 1, r, G, L, hsL, cL, R, hsR, cR, F); /* constant phase counts, as fv.c */
-  else fv_face_flux(k, 2, r, G, L, hsL, cL, R, hsR, cR, F);
+  if (nph == 1) fv_face_flux(k, 1, r, G, G, L, hsL, cL, R, hsR, cR, F); /* constant phase counts, as fv.c */
+  else fv_face_flux(k, 2, r, G, G, L, hsL, cL, R, hsR, cR, F);
 }
 
 /* F(U, U) = f(U): the physical flux, per phase mass h u, normal momentum h u^2 + g Pi(h) on both

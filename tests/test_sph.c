@@ -1430,6 +1430,7 @@ static void t_run_case(void **state)
 int main(void)
 {
   ro_test_fp_traps(1);
+  if (getenv("RO_TEST_ONLY")) cmocka_set_test_filter(getenv("RO_TEST_ONLY")); /* docs/hacking.md */
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(t_kernel_normalisation),
       cmocka_unit_test(t_kernel_support),

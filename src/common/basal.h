@@ -35,6 +35,23 @@ static inline basal_bed basal_bed_at(double zx, double zy, int project)
   return b;
 }
 
+/* The bed-normal (Savage-Hutter) frame on a locally planar bed (docs/model.md "Frames"): in
+ * horizontal coordinates the depth-averaged pressure force on a column of vertical depth H is
+ * -g_c G^-1 H grad(H), G = I + grad(z) grad(z)^T the metric of the bed surface, where the projected
+ * frame has -g_c H grad(H). The entries of G^-1 = (I (1 + |grad z|^2) - grad(z) grad(z)^T ... )
+ * written out: xx = (1 + z_y^2) / q, yy = (1 + z_x^2) / q, xy = -z_x z_y / q, q = 1 + |grad z|^2. On a
+ * plane descending along x this is g cos^4(theta) along the slope and g cos^2(theta) across it. */
+typedef struct {
+  double xx, yy, xy;
+} basal_metric;
+
+static inline basal_metric basal_inverse_metric(double zx, double zy)
+{
+  const double q = 1.0 + zx * zx + zy * zy;
+  const basal_metric m = {(1.0 + zy * zy) / q, (1.0 + zx * zx) / q, -zx * zy / q};
+  return m;
+}
+
 /* Mixture density (kg/m^3) of grains rho_s and fluid rho_w at porosity n. */
 static inline double basal_mixture_density(double rho_s, double rho_w, double n)
 {

@@ -84,6 +84,7 @@ _Static_assert(sizeof(solver_kind) == sizeof(int), "enum size");
 _Static_assert(sizeof(limiter_kind) == sizeof(int), "enum size");
 _Static_assert(sizeof(fv_flux_kind) == sizeof(int), "enum size");
 _Static_assert(sizeof(sph_kernel_kind) == sizeof(int), "enum size");
+_Static_assert(sizeof(frame_kind) == sizeof(int), "enum size");
 
 #define RO__ENUM_ROW(e, name, doc) {name, e, doc},
 
@@ -108,6 +109,8 @@ static const enum_name erosion_names[] = {RO_EROSION_LAWS(RO__ENUM_ROW) {NULL, 0
 static const enum_name solver_names[] = {RO_SOLVER_METHODS(RO__ENUM_ROW) {NULL, 0, NULL}};
 
 static const enum_name limiter_names[] = {RO_LIMITERS(RO__ENUM_ROW) {NULL, 0, NULL}};
+
+static const enum_name frame_names[] = {RO_FRAMES(RO__ENUM_ROW) {NULL, 0, NULL}};
 
 static const enum_name flux_names[] = {RO_FV_FLUXES(RO__ENUM_ROW) {NULL, 0, NULL}};
 
@@ -178,6 +181,8 @@ static const key_info keys[] = {
         "boxes release: 'x_min x_max y_min y_max depth porosity' per box, separated by ';'"),
     DBL("release", "level", release.level, "m", 0, R_NONE, 0, 0,
         "level release: free-surface elevation inside the box"),
+    BOOL("release", "depth_normal", release.depth_normal, 0,
+         "the depths given are bed-normal thicknesses (converted to vertical depth H = h / cos(theta))"),
 
     /* [material] */
     DBL("material", "rho_s", material.rho_s, "kg/m^3", 2000, R_CLOSED, 100, 20000,
@@ -258,8 +263,10 @@ static const key_info keys[] = {
     ENUM("solver", "limiter", solver.limiter, LIMITER_VANLEER, limiter_names,
          "slope limiter of the second-order reconstruction"),
     ENUM("solver", "flux", solver.flux, FLUX_HLL, flux_names, "FV: Riemann solver of the face fluxes"),
+    ENUM("solver", "frame", solver.frame, FRAME_PROJECTED, frame_names,
+         "depth-averaging frame: projected, bed_normal (Savage-Hutter) or vertical"),
     BOOL("solver", "slope_correction", solver.slope_correction, 1,
-         "project gravity on the bed (g cos^2 theta)"),
+         "false: the same as frame = vertical (g itself, cos(theta) = 1)"),
     INT("solver", "threads", solver.threads, 0, R_CLOSED, 0, 1024,
         "OpenMP threads; 0 = OpenMP's default"),
     DBL("solver", "stop_speed", solver.stop_speed, "m/s", 0, R_CLOSED, 0, 100,

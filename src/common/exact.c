@@ -95,3 +95,46 @@ void exact_voellmy_slab(double t, double theta, double mu, double xi, double h, 
   *u = uinf * tanh(t / tau);
   *s = uinf * tau * log(cosh(t / tau));
 }
+
+/* Granular dam break on a rough incline (Mangeney, Heinrich and Roche 2000, Pure Appl. Geophys.
+ * 157:1081-1096): the bed-normal Savage-Hutter equations with Coulomb friction tan(delta) and K = 1,
+ * while the flow moves downslope everywhere. With a = g (sin(theta) - cos(theta) tan(delta)) and
+ * g' = g cos(theta), in the frame xi = s - s0 - a t^2 / 2 that moves with the constant acceleration
+ * the equations are those of shallow water with gravity g', so the solution is Ritter's there and
+ * the velocity is Ritter's plus a t. */
+void exact_mangeney(double s, double t, double s0, double h0, double theta, double delta, double g, double *h,
+                    double *u)
+{
+  const double a = g * (sin(theta) - cos(theta) * tan(delta)), gp = g * cos(theta);
+  double w;
+  exact_ritter(s - 0.5 * a * t * t, t, s0, h0, gp, h, &w);
+  *u = *h > 0.0 || t <= 0.0 ? w + a * t : 0.0;
+}
+
+/* The spreading of the parabolic cap of the 1-D shallow-water equations with gravity g', h = A / L
+ * (1 - xi^2 / L^2), u = xi L' / L, L'' = 2 g' A / L^2, from rest at L0: t(lambda) for lambda = L / L0
+ * (the closed-form integral of dL / sqrt(4 g' A (1/L0 - 1/L))). */
+static double exact__cap_time(double lambda, double L0, double A, double gp)
+{
+  return sqrt(L0 * L0 * L0 / (4.0 * gp * A)) * (sqrt(lambda * (lambda - 1.0)) + acosh(sqrt(lambda)));
+}
+
+void exact_cap(double s, double t, double sc, double hc, double L0, double theta, double delta, double g, double *h,
+               double *u, double *L)
+{
+  const double a = g * (sin(theta) - cos(theta) * tan(delta)), gp = g * cos(theta), A = hc * L0;
+  /* t(lambda) increases from 0 at lambda = 1: bracket and bisect to round-off */
+  double lo = 1.0, hi = 2.0;
+  while (exact__cap_time(hi, L0, A, gp) < t) hi *= 2.0;
+  for (int k = 0; k < 200 && hi - lo > 1e-15 * hi; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    if (exact__cap_time(mid, L0, A, gp) < t) lo = mid;
+    else hi = mid;
+  }
+  const double len = L0 * 0.5 * (lo + hi);
+  const double xi = s - sc - 0.5 * a * t * t, r = xi / len;
+  const double Ldot = len > L0 ? sqrt(4.0 * gp * A * (1.0 / L0 - 1.0 / len)) : 0.0;
+  *L = len;
+  *h = fabs(r) < 1.0 ? A / len * (1.0 - r * r) : 0.0;
+  *u = fabs(r) < 1.0 ? a * t + xi * Ldot / len : 0.0;
+}

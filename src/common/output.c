@@ -409,6 +409,7 @@ static ro_status out_def_globals(output_file *f, const terrain *t, const output_
       (rc = out_put_text(f->ncid, NC_GLOBAL, "history", history)) != NC_NOERR ||
       (rc = out_put_text(f->ncid, NC_GLOBAL, "source", ro_version_string())) != NC_NOERR ||
       (rc = out_put_text(f->ncid, NC_GLOBAL, "solver", solver)) != NC_NOERR ||
+      (meta->frame && (rc = out_put_text(f->ncid, NC_GLOBAL, "frame", meta->frame)) != NC_NOERR) ||
       (rc = out_put_text(f->ncid, NC_GLOBAL, "runout_case",
                          meta->case_text ? meta->case_text : "")) != NC_NOERR ||
       (rc = out_put_text(f->ncid, NC_GLOBAL, "terrain_source", t->source)) != NC_NOERR) {

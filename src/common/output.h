@@ -47,6 +47,7 @@ typedef struct {
 typedef struct {
   const char *title;
   const char *solver;      /* "fv" or "sph" */
+  const char *frame;       /* the depth-averaging frame ([solver] frame), or NULL */
   const char *case_text;   /* full case text */
   const char *case_path;
   int two_phase;

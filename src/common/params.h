@@ -75,6 +75,7 @@ typedef struct {
   double pore_pressure;       /* initial relative basal excess pore pressure (-, 0..1) */
   char boxes[1024];           /* boxes: "x_min x_max y_min y_max depth porosity; ..." (m, m, -) */
   double level;               /* level: free-surface elevation of a lake in the box (m) */
+  int depth_normal;           /* 1: the depths given are bed-normal thicknesses h; H = h / cos(theta) */
 } release_params;
 
 /* ---- [material] ---- */
@@ -180,6 +181,11 @@ typedef enum { RO_LIMITERS(RO_ENUM_MEMBER) } limiter_kind;
   X(FLUX_HLL, "hll", "HLL (Harten, Lax and van Leer 1983)") \
   X(FLUX_RUSANOV, "rusanov", "Rusanov, local Lax-Friedrichs (more diffusive)")
 typedef enum { RO_FV_FLUXES(RO_ENUM_MEMBER) } fv_flux_kind; /* the FV Riemann solver (src/fv/riemann.h) */
+#define RO_FRAMES(X) \
+  X(FRAME_PROJECTED, "projected", "vertical depth, gravity projected on the bed: g cos^2(theta)") \
+  X(FRAME_BED_NORMAL, "bed_normal", "Savage-Hutter: bed-normal pressure g cos(theta) h^2/2 on a locally planar bed") \
+  X(FRAME_VERTICAL, "vertical", "vertical depth with g itself (seed 003 Eq. 2; classic shallow water)")
+typedef enum { RO_FRAMES(RO_ENUM_MEMBER) } frame_kind; /* the depth-averaging frame (docs/model.md) */
 typedef struct {
   solver_kind method;
   int phases;                 /* 1 (mixture) or 2 (solid + water) */
@@ -191,10 +197,24 @@ typedef struct {
   int order;                  /* 1 or 2 */
   limiter_kind limiter;
   fv_flux_kind flux;          /* FV: the point-wise Riemann solver of the face fluxes */
-  int slope_correction;       /* 1: gravity projected on the bed (g cos^2 theta), see docs/model.md */
+  frame_kind frame;           /* the depth-averaging frame (docs/model.md "Frames") */
+  int slope_correction;       /* 0: frame = vertical (the older spelling of it) */
   int threads;                /* 0 = OpenMP default */
   double stop_speed;          /* stop the run at a snapshot where the max speed < stop_speed (0 = off) */
 } solver_params;
+
+/* The frame a case asks for: [solver] frame, or vertical for the older slope_correction = false. */
+static inline frame_kind ro_frame_of(const solver_params *s)
+{
+  return !s->slope_correction && s->frame == FRAME_PROJECTED ? FRAME_VERTICAL : s->frame;
+}
+
+/* The case-file name of a frame. */
+static inline const char *ro_frame_name(frame_kind f)
+{
+  switch (f) { RO_FRAMES(RO_ENUM_CASE_NAME) }
+  return "unknown";
+}
 
 /* ---- [sph] ---- */
 #define RO_SPH_KERNELS(X) \

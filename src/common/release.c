@@ -184,6 +184,13 @@ ro_status release_build(release *r, const ro_case *c, const terrain *t)
     fill_shape(r, p, g);
   }
 
+  if (p->depth_normal) /* bed-normal thickness h given: vertical depth H = h / cos(theta) */
+    for (ptrdiff_t j = 0; j < g->ny; j++)
+      for (ptrdiff_t i = 0; i < g->nx; i++) {
+        double zx, zy;
+        terrain_cell_gradient(t, i, j, &zx, &zy);
+        r->depth[ro_grid_index(g, i, j)] *= sqrt(1.0 + zx * zx + zy * zy);
+      }
   for (ptrdiff_t k = 0; k < n; k++) {
     if (t->kind[k] != TERRAIN_INSIDE) r->depth[k] = 0.0; /* walls and open (outflow) cells hold no mass */
     sum += r->depth[k];

@@ -35,7 +35,8 @@ struct fv_solver {
   int order;
   limiter_kind limiter;
   fv_flux_kind flux;         /* the Riemann solver of the face fluxes (riemann.h) */
-  int slope_correction;
+  int slope_correction;       /* 0 in the vertical frame: g itself, cos(theta) = 1 */
+  int bed_normal;            /* the bed-normal (Savage-Hutter) frame: pressure g_c G^-1 H^2/2 */
   int nph;                   /* 1: mixture; 2: solid (phase 0) and water (phase 1) */
   rheo_params rheo;
   int has_yield;             /* the law has a yield stress: static friction lock on (phase 0) */
@@ -58,6 +59,10 @@ struct fv_solver {
   /* face gravities (mean g_c of the two cells; g_c of the inside cell next to a wall or open cell):
    * x-face (i-1/2, j) and y-face (i, j-1/2) at the padded index of cell (i, j) */
   double *gfx, *gfy;
+  /* the same for the pressure: g_c G^-1_xx at x-faces and g_c G^-1_yy at y-faces in the bed-normal
+   * frame (basal_inverse_metric), gfx and gfy themselves otherwise; per cell g_c G^-1_xy (bed-normal
+   * frame only, else NULL) */
+  double *gpx, *gpy, *gxy;
   /* faces with a side outside the domain, per face row, for the general path: x-faces of row j are
    * xb_i[xb_start[j] .. xb_start[j+1]) (their i), y-face row jf (0..ny) likewise */
   ptrdiff_t *xb_start, *xb_i, *yb_start, *yb_i;

@@ -282,7 +282,7 @@ static inline void fv__face_load(const fv__ws *w, int sl, int sd, ptrdiff_t p, f
  * points in (or is zero) sees a wall. Fluxes into F; returns the mass flux per phase leaving
  * through an open face (per unit face length, >= 0) in out[]. ka, kb: kinds of the low and high
  * cell; FL: face value of the low cell's high side, FR: of the high cell's low side. */
-static void fv__face_flux_bnd(const fv_solver *s, unsigned char ka, unsigned char kb, double g,
+static void fv__face_flux_bnd(const fv_solver *s, unsigned char ka, unsigned char kb, double g, double gb,
                               const fv_face *FL, const fv_face *FR, double *F, double *out)
 {
   const int nph = s->nph;
@@ -305,7 +305,7 @@ static void fv__face_flux_bnd(const fv_solver *s, unsigned char ka, unsigned cha
     const fv_face *L = inside_low ? in : &M, *R = inside_low ? &M : in;
     fv_hydrostatic(nph, L, R, hsL, hsR);
     const double cL = sqrt(g * fv_hsum(nph, hsL)), cR = sqrt(g * fv_hsum(nph, hsR));
-    fv_face_flux(s->flux, nph, s->r, g, L, hsL, cL, R, hsR, cR, F);
+    fv_face_flux(s->flux, nph, s->r, g, gb, L, hsL, cL, R, hsR, cR, F);
     for (int q = 0; q < nph; ++q) F[FV_FH + q] = F[FV_FT + q] = 0.0;
     F[FV_FP] = 0.0;
   }
@@ -314,7 +314,7 @@ static void fv__face_flux_bnd(const fv_solver *s, unsigned char ka, unsigned cha
   double T[FV_NF];
   fv_hydrostatic(nph, in, in, hsL, hsR);
   const double c = sqrt(g * fv_hsum(nph, hsL));
-  fv_face_flux(s->flux, nph, s->r, g, in, hsL, c, in, hsR, c, T);
+  fv_face_flux(s->flux, nph, s->r, g, gb, in, hsL, c, in, hsR, c, T);
   for (int q = 0; q < nph; ++q) {
     if (!leaves[q]) continue;
     F[FV_FH + q] = T[FV_FH + q];
@@ -335,7 +335,7 @@ static void fv__face_flux_bnd(const fv_solver *s, unsigned char ka, unsigned cha
 static inline __attribute__((always_inline)) void
 fv__flux_loop_t(const fv_solver *s, const fv__state *U, fv__ws *w, ptrdiff_t base, ptrdiff_t gstep, ptrdiff_t bstep,
                 ptrdiff_t i0, ptrdiff_t i1, int slL, int sdL, int slR, int sdR, const double *restrict gf,
-                double *const *f, const int nph, const fv_flux_kind flux)
+                const double *restrict gp, double *const *f, const int nph, const fv_flux_kind flux)
 {
   const double hdry = s->h_dry, r = s->r;
   const double *restrict h0 = U->h[0], *restrict h1 = nph == 2 ? U->h[1] : U->h[0];
@@ -351,7 +351,7 @@ fv__flux_loop_t(const fv_solver *s, const fv__state *U, fv__ws *w, ptrdiff_t bas
     const double *restrict le = vl[FV_QE] - bstep, *restrict lz = vl[FV_QZ] - bstep;
     const double *restrict rh0 = vr[FV_QH], *restrict rh1 = vr[FV_QH + 1];
     const double *restrict re = vr[FV_QE], *restrict rz = vr[FV_QZ];
-    const double *restrict g = gf + base;
+    const double *restrict g = gp + base;
 #pragma omp simd
     for (ptrdiff_t i = i0; i <= i1; ++i) {
       const ptrdiff_t b = FV_HALO + i;
@@ -402,7 +402,7 @@ fv__flux_loop_t(const fv_solver *s, const fv__state *U, fv__ws *w, ptrdiff_t bas
     L.e = L.z = R.e = R.z = 0.0; /* not used past the reconstruction */
     const double hsL[FV_NPH] = {tL0[i], tL1[i]}, hsR[FV_NPH] = {tR0[i], tR1[i]};
     double F[FV_NF];
-    fv_face_flux(flux, nph, r, gf[p], &L, hsL, cL[i], &R, hsR, cR[i], F);
+    fv_face_flux(flux, nph, r, gp[p], gf[p], &L, hsL, cL[i], &R, hsR, cR[i], F);
     const double Ha = nph == 2 ? h0[p - gstep] + h1[p - gstep] : h0[p - gstep];
     const double Hb = nph == 2 ? h0[p] + h1[p] : h0[p];
     const int dry = Ha <= hdry && Hb <= hdry;
@@ -415,16 +415,16 @@ fv__flux_loop_t(const fv_solver *s, const fv__state *U, fv__ws *w, ptrdiff_t bas
  * vectorised loops. */
 static void fv__flux_loop(const fv_solver *s, const fv__state *U, fv__ws *w, ptrdiff_t base, ptrdiff_t gstep,
                           ptrdiff_t bstep, ptrdiff_t i0, ptrdiff_t i1, int slL, int sdL, int slR, int sdR,
-                          const double *gf, double *const *f)
+                          const double *gf, const double *gp, double *const *f)
 {
   if (s->nph == 1) {
     if (s->flux == FLUX_RUSANOV)
-      fv__flux_loop_t(s, U, w, base, gstep, bstep, i0, i1, slL, sdL, slR, sdR, gf, f, 1, FLUX_RUSANOV);
-    else fv__flux_loop_t(s, U, w, base, gstep, bstep, i0, i1, slL, sdL, slR, sdR, gf, f, 1, FLUX_HLL);
+      fv__flux_loop_t(s, U, w, base, gstep, bstep, i0, i1, slL, sdL, slR, sdR, gf, gp, f, 1, FLUX_RUSANOV);
+    else fv__flux_loop_t(s, U, w, base, gstep, bstep, i0, i1, slL, sdL, slR, sdR, gf, gp, f, 1, FLUX_HLL);
   } else {
     if (s->flux == FLUX_RUSANOV)
-      fv__flux_loop_t(s, U, w, base, gstep, bstep, i0, i1, slL, sdL, slR, sdR, gf, f, 2, FLUX_RUSANOV);
-    else fv__flux_loop_t(s, U, w, base, gstep, bstep, i0, i1, slL, sdL, slR, sdR, gf, f, 2, FLUX_HLL);
+      fv__flux_loop_t(s, U, w, base, gstep, bstep, i0, i1, slL, sdL, slR, sdR, gf, gp, f, 2, FLUX_RUSANOV);
+    else fv__flux_loop_t(s, U, w, base, gstep, bstep, i0, i1, slL, sdL, slR, sdR, gf, gp, f, 2, FLUX_HLL);
   }
 }
 
@@ -432,7 +432,8 @@ static void fv__flux_loop(const fv_solver *s, const fv__state *U, fv__ws *w, ptr
  * rate per phase (m^3/s) summed in index order. list[0..n): indices i of the faces. */
 static void fv__flux_fixup(const fv_solver *s, fv__ws *w, ptrdiff_t base, ptrdiff_t gstep, ptrdiff_t bstep,
                            const ptrdiff_t *list, ptrdiff_t n, ptrdiff_t i0, ptrdiff_t i1, int slL, int sdL,
-                           int slR, int sdR, const double *gf, double *const *f, double len, double *out)
+                           int slR, int sdR, const double *gf, const double *gp, double *const *f, double len,
+                           double *out)
 {
   for (ptrdiff_t k = 0; k < n; ++k) {
     const ptrdiff_t i = list[k];
@@ -442,7 +443,7 @@ static void fv__flux_fixup(const fv_solver *s, fv__ws *w, ptrdiff_t base, ptrdif
     fv__face_load(w, slL, sdL, b - bstep, &FL);
     fv__face_load(w, slR, sdR, b, &FR);
     double F[FV_NF], of[FV_NPH];
-    fv__face_flux_bnd(s, s->kind[p - gstep], s->kind[p], gf[p], &FL, &FR, F, of);
+    fv__face_flux_bnd(s, s->kind[p - gstep], s->kind[p], gp[p], gf[p], &FL, &FR, F, of);
     FV_UNROLL
     for (int q = 0; q < FV_NF; ++q) f[q][b] = F[q];
     out[0] += len * of[0];
@@ -456,9 +457,9 @@ static void fv__xflux_row(const fv_solver *s, const fv__state *U, fv__ws *w, ptr
 {
   const ptrdiff_t base = (j + FV_HALO) * s->W + FV_HALO;
   const int sl = fv__slot(j);
-  fv__flux_loop(s, U, w, base, 1, 1, i0, i1, sl, FV_SE, sl, FV_SW, s->gfx, w->xf);
+  fv__flux_loop(s, U, w, base, 1, 1, i0, i1, sl, FV_SE, sl, FV_SW, s->gfx, s->gpx, w->xf);
   fv__flux_fixup(s, w, base, 1, 1, s->xb_i + s->xb_start[j], s->xb_start[j + 1] - s->xb_start[j], i0, i1, sl,
-                 FV_SE, sl, FV_SW, s->gfx, w->xf, s->dy, out);
+                 FV_SE, sl, FV_SW, s->gfx, s->gpx, w->xf, s->dy, out);
 }
 
 /* y-faces of face row jf (between cell rows jf-1 and jf) for i = i0..i1. */
@@ -469,9 +470,9 @@ static void fv__yflux_row(const fv_solver *s, const fv__state *U, fv__ws *w, ptr
   const ptrdiff_t W = s->W, base = (jf + FV_HALO) * W + FV_HALO;
   const int sb = fv__slot(jf - 1), sa = fv__slot(jf);
   double *const *f = w->yf[fv__slot(jf)];
-  fv__flux_loop(s, U, w, base, W, 0, i0, i1, sb, FV_SN, sa, FV_SS, s->gfy, f);
+  fv__flux_loop(s, U, w, base, W, 0, i0, i1, sb, FV_SN, sa, FV_SS, s->gfy, s->gpy, f);
   fv__flux_fixup(s, w, base, W, 0, s->yb_i + s->yb_start[jf], s->yb_start[jf + 1] - s->yb_start[jf], i0, i1, sb,
-                 FV_SN, sa, FV_SS, s->gfy, f, s->dx, out);
+                 FV_SN, sa, FV_SS, s->gfy, s->gpy, f, s->dx, out);
 }
 
 /* ---------------------------------------------------------------- cell update */
@@ -498,6 +499,8 @@ fv__cell_rates(const fv_solver *s, const fv__state *U, const fv__ws *w, ptrdiff_
   double *const *vW = w->fv[sl][FV_SW], *const *vE = w->fv[sl][FV_SE];
   double *const *vS = w->fv[sl][FV_SS], *const *vN = w->fv[sl][FV_SN];
   const double gW = s->gfx[p], gE = s->gfx[p + 1], gS = s->gfy[p], gN = s->gfy[p + W];
+  /* the gravities of the pressure (docs/model.md "Frames": equal to the bed's but in the bed-normal frame) */
+  const double pW = s->gpx[p], pE = s->gpx[p + 1], pS = s->gpy[p], pN = s->gpy[p + W];
   const double H = nph == 2 ? U->h[0][p] + U->h[1][p] : U->h[0][p];
   const int wetc = s->ins[p] != 0.0 && H > s->h_dry;
   const double hW[2] = {vW[FV_QH][b], nph == 2 ? vW[FV_QH + 1][b] : 0.0};
@@ -517,13 +520,26 @@ fv__cell_rates(const fv_solver *s, const fv__state *U, const fv__ws *w, ptrdiff_
     /* in-cell terms (zero in dry cells and phases) */
     const double PW = fv_Pi(nph, s->r, a, hW[0], hW[1]), PE = fv_Pi(nph, s->r, a, hE[0], hE[1]);
     const double PS = fv_Pi(nph, s->r, a, hS[0], hS[1]), PN = fv_Pi(nph, s->r, a, hN[0], hN[1]);
-    double cu = (-0.5 * (gW + gE) * 0.5 * (hW[a] + hE[a]) * (zE - zW) + 0.5 * (gE - gW) * (PE + PW)) * idx;
-    double cv = (-0.5 * (gS + gN) * 0.5 * (hS[a] + hN[a]) * (zN - zS) + 0.5 * (gN - gS) * (PN + PS)) * idy;
+    double cu = (-0.5 * (gW + gE) * 0.5 * (hW[a] + hE[a]) * (zE - zW) + 0.5 * (pE - pW) * (PE + PW)) * idx;
+    double cv = (-0.5 * (gS + gN) * 0.5 * (hS[a] + hN[a]) * (zN - zS) + 0.5 * (pN - pS) * (PN + PS)) * idy;
+    const int o = 1 - a;                  /* the other phase */
+    const double c = a == 0 ? s->r : 1.0; /* r g h0 d(h1) for the solid, g h1 d(h0) for the water */
     if (nph == 2) {
-      const int o = 1 - a;                  /* the other phase */
-      const double c = a == 0 ? s->r : 1.0; /* r g h0 d(h1) for the solid, g h1 d(h0) for the water */
-      cu -= c * 0.5 * (gW + gE) * 0.5 * (hW[a] + hE[a]) * (hE[o] - hW[o]) * idx;
-      cv -= c * 0.5 * (gS + gN) * 0.5 * (hS[a] + hN[a]) * (hN[o] - hS[o]) * idy;
+      cu -= c * 0.5 * (pW + pE) * 0.5 * (hW[a] + hE[a]) * (hE[o] - hW[o]) * idx;
+      cv -= c * 0.5 * (pS + pN) * 0.5 * (hS[a] + hN[a]) * (hN[o] - hS[o]) * idy;
+    }
+    if (s->gxy) {
+      /* bed-normal frame: the off-diagonal part g_c G^-1_xy of the pressure force, centred over the
+       * reconstructed profile: -g_xy (d Pi_a / dy + c h_a d h_o / dy) on the x-momentum and the same
+       * with x on the y-momentum */
+      const double gxy = s->gxy[p];
+      double dpy = (PN - PS) * idy, dpx = (PE - PW) * idx;
+      if (nph == 2) {
+        dpy += c * 0.5 * (hS[a] + hN[a]) * (hN[o] - hS[o]) * idy;
+        dpx += c * 0.5 * (hW[a] + hE[a]) * (hE[o] - hW[o]) * idx;
+      }
+      cu -= gxy * dpy;
+      cv -= gxy * dpx;
     }
     const int src = wetc && U->h[a][p] > s->h_dry;
     double du = -(eu - wu) * idx - (nu - su) * idy;

@@ -16,6 +16,11 @@ static void fv__free_all(fv_solver *s)
                       s->bhv[a], s->pu[a], s->pv[a], s->row_ox[a], s->row_oy[a]};
     for (size_t k = 0; k < sizeof arrs / sizeof arrs[0]; ++k) free(arrs[k]);
   }
+  if (s->bed_normal) {
+    free(s->gpx);
+    free(s->gpy);
+  }
+  free(s->gxy);
   double *arrs[] = {s->hp,      s->nhp,     s->bhp,    s->tdef,   s->pp,     s->ins,    s->gfx,
                     s->gfy,     s->fxh0,    s->fyh0,   s->h00,    s->row_clip, s->row_w,
                     s->z,       s->zx,      s->zy,     s->gc,     s->cth,    s->row_sum,
@@ -79,6 +84,16 @@ void fv__face_gravity(fv_solver *s)
       const int inW = s->kind[p - 1] == TERRAIN_INSIDE, inS = s->kind[p - W] == TERRAIN_INSIDE;
       s->gfx[p] = in && inW ? 0.5 * (s->gc[p - 1] + s->gc[p]) : in ? s->gc[p] : inW ? s->gc[p - 1] : 0.0;
       s->gfy[p] = in && inS ? 0.5 * (s->gc[p - W] + s->gc[p]) : in ? s->gc[p] : inS ? s->gc[p - W] : 0.0;
+      if (!s->bed_normal) continue;
+      /* bed-normal frame: the pressure's g_c G^-1 per cell, averaged the same way */
+      const basal_metric m = basal_inverse_metric(s->zx[p], s->zy[p]);
+      const basal_metric mW = basal_inverse_metric(s->zx[p - 1], s->zy[p - 1]);
+      const basal_metric mS = basal_inverse_metric(s->zx[p - W], s->zy[p - W]);
+      const double ax = s->gc[p] * m.xx, awx = s->gc[p - 1] * mW.xx;
+      const double ay = s->gc[p] * m.yy, asy = s->gc[p - W] * mS.yy;
+      s->gpx[p] = in && inW ? 0.5 * (awx + ax) : in ? ax : inW ? awx : 0.0;
+      s->gpy[p] = in && inS ? 0.5 * (asy + ay) : in ? ay : inS ? asy : 0.0;
+      if (i < s->nx && j < s->ny) s->gxy[p] = in ? s->gc[p] * m.xy : 0.0;
     }
 }
 
@@ -164,7 +179,8 @@ static void fv__set_params(fv_solver *s, const ro_case *c, const terrain *t, con
   s->order = c->solver.order;
   s->limiter = c->solver.limiter;
   s->flux = c->solver.flux;
-  s->slope_correction = c->solver.slope_correction;
+  s->slope_correction = ro_frame_of(&c->solver) != FRAME_VERTICAL;
+  s->bed_normal = ro_frame_of(&c->solver) == FRAME_BED_NORMAL;
   s->nph = (int)c->solver.phases;
   s->rheo = c->rheology;
   s->has_yield = rheo_has_yield(&s->rheo);
@@ -207,6 +223,11 @@ static int fv__allocate(fv_solver *s)
       for (size_t k = 0; k < sizeof cmp2 / sizeof cmp2[0]; ++k) ok = ok && fv__alloc(cmp2[k], nc);
     }
     ok = ok && fv__alloc(&s->row_sum, s->ny + 1) && fv__alloc(&s->row_sum2, s->ny + 1);
+  }
+  if (s->bed_normal) ok = ok && fv__alloc(&s->gpx, np) && fv__alloc(&s->gpy, np) && fv__alloc(&s->gxy, np);
+  else {
+    s->gpx = s->gfx;
+    s->gpy = s->gfy;
   }
   s->kind = malloc((size_t)np);
   s->held = calloc((size_t)np, 1);

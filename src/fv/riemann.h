@@ -109,10 +109,13 @@ fv_wave_speeds(int nph, const fv_face *L, const double *hsL, double cL, const fv
 
 /* Fluxes through a face (F[FV_NF], indices above) from the face values L, R, their starred depths
  * hsL, hsR and the celerities cL, cR, with the Riemann solver `flux` (a constant where the caller is
- * instantiated per flux). Branch-free. */
+ * instantiated per flux). g: the gravity of the pressure (the physical fluxes and the coupling
+ * terms; cL, cR are sqrt(g H*)); gb: the gravity of the bed term, whose face part the
+ * hydrostatic-reconstruction corrections gb (Pi(h) - Pi(h*)) are. The two are equal except in the
+ * bed-normal frame (docs/model.md "Frames"). Branch-free. */
 static inline __attribute__((always_inline)) void
-fv_face_flux(const fv_flux_kind flux, int nph, double r, double g, const fv_face *L, const double *hsL, double cL,
-             const fv_face *R, const double *hsR, double cR, double *F)
+fv_face_flux(const fv_flux_kind flux, int nph, double r, double g, double gb, const fv_face *L, const double *hsL,
+             double cL, const fv_face *R, const double *hsR, double cR, double *F)
 {
   const double HL = fv_hsum(nph, hsL), HR = fv_hsum(nph, hsR);
   double SL, SR;
@@ -134,8 +137,8 @@ fv_face_flux(const fv_flux_kind flux, int nph, double r, double g, const fv_face
     const double tL = fh * L->ut[a], tR = fh * R->ut[a];
     F[FV_FH + a] = fh;
     F[FV_FT + a] = fh > 0.0 ? tL : tR;
-    F[FV_FNA + a] = fn + g * (fv_Pi(nph, r, a, L->h[0], L->h[1]) - fv_Pi(nph, r, a, hsL[0], hsL[1]));
-    F[FV_FNB + a] = fn + g * (fv_Pi(nph, r, a, R->h[0], R->h[1]) - fv_Pi(nph, r, a, hsR[0], hsR[1]));
+    F[FV_FNA + a] = fn + gb * (fv_Pi(nph, r, a, L->h[0], L->h[1]) - fv_Pi(nph, r, a, hsL[0], hsL[1]));
+    F[FV_FNB + a] = fn + gb * (fv_Pi(nph, r, a, R->h[0], R->h[1]) - fv_Pi(nph, r, a, hsR[0], hsR[1]));
     if (a == 0) {
       const double pL = fh * L->p, pR = fh * R->p;
       F[FV_FP] = fh > 0.0 ? pL : pR;
