@@ -140,7 +140,7 @@ AM_TESTS_ENVIRONMENT += UBSAN_OPTIONS="$${UBSAN_OPTIONS:-print_stacktrace=1}"; e
 endif
 
 EXTRA_DIST = tests/test_cli.sh tests/test_refusals.sh tests/data docs benchmarks/bench.py benchmarks/run_all.py benchmarks/fieldcases.am benchmarks/consolidation/local.am paper/paper.am benchmarks/seed000 \
-	benchmarks/verification/run.py benchmarks/verification/README.md \
+	benchmarks/verification/run.py benchmarks/verification/README.md benchmarks/incline/run.py \
 	benchmarks/throughput/run.py benchmarks/throughput/README.md scripts/install-deps scripts/nc-identical scripts/runout-plot.in .ci/run README.md
 CLEANFILES = tests/*.nc tests/*.csv $(EXTRA_PROGRAMS)
 

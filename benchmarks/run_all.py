@@ -17,7 +17,7 @@ sys.path.insert(0, here)
 import bench  # noqa: E402
 
 # name, in the quick set?
-BENCHMARKS = [("verification", True), ("channel", True), ("consolidation", True), ("seed000", True),
+BENCHMARKS = [("verification", True), ("incline", True), ("channel", True), ("consolidation", True), ("seed000", True),
               ("aberfan", False), ("johnsons-landing", False), ("throughput", True)]
 
 
