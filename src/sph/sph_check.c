@@ -1,5 +1,5 @@
-/* sph_check.c -- the SPH node lattice of a case (see sph_check.h); sph_create (src/sph/sph.c) lays
- * out its nodes on this lattice. */
+/* sph_check.c -- the SPH node lattice of a case (see sph_check.h); sph_create
+ * (src/sph/sph_setup.c) lays out its nodes on this lattice. */
 #include "sph_check.h"
 
 #include <math.h>

@@ -1,7 +1,7 @@
 /* sph_check.h -- what the SPH solver needs of a case, its terrain and its release before it builds
- * its nodes, as a pure function: the node lattice over the grid (sph_create, src/sph/sph.c, lays
- * out the same lattice). check_case (src/check.c) calls it so that `runout check` refuses what an
- * SPH run would refuse. */
+ * its nodes, as a pure function: the node lattice over the grid (sph_create, src/sph/sph_setup.c,
+ * lays out the same lattice). check_case (src/check.c) calls it so that `runout check` refuses what
+ * an SPH run would refuse. */
 #ifndef RUNOUT_SPH_CHECK_H
 #define RUNOUT_SPH_CHECK_H
 

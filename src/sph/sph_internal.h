@@ -1,0 +1,325 @@
+/* sph_internal.h -- the SPH solver's state and what its files share (sph.h is the API).
+ *
+ * The solver in five files: sph_setup.c (sph_create in named steps, sph_free), sph_sums.c (the
+ * smoothing lengths, the neighbour bins, the mirror images and every kernel sum: depths, stage
+ * forces, drag parcels), sph_sources.c (basal friction, consolidation, drag, erosion), sph.c
+ * (sph_step: the time step, RK4, walls and open boundaries), sph_output.c (the gridding onto the
+ * DEM, frames, nodes, diagnostics and the accessors). sph.c's opening comment states the scheme,
+ * docs/sph.md the discrete equations. */
+#ifndef RUNOUT_SPH_INTERNAL_H
+#define RUNOUT_SPH_INTERNAL_H
+
+#include <stddef.h>
+
+#include "basal.h"
+#include "consol.h"
+#include "diag.h"
+#include "drag.h"
+#include "erosion.h"
+#include "kernel.h"
+#include "neighbours.h"
+#include "rheology.h"
+#include "sph.h"
+#include "sph_check.h"
+#include "stiff.h"
+
+/* At most this many nodes may have a support larger than the bins; they are found through a list
+ * that every gather scans (see sph__lengths). */
+#define SPH_MAX_LARGE 16
+/* Images of images in a channel: at most this many periods of the channel on each side. */
+#define SPH_MAX_IMAGES 8
+
+/* Loops over fewer active nodes than this run on one thread (the fork costs more than the work). */
+#define SPH_OMP_MIN 1000
+
+/* The gathers are inlined down to the kernel evaluator, so that each kernel table is a constant
+ * there and its polynomial loops unroll. (With OpenMP, GCC outlines each parallel loop before it
+ * inlines: inside the outlined loop body the table is a pointer read at run time, so the constant
+ * reaches only a build without OpenMP.) */
+#define SPH__HOT static inline __attribute__((always_inline))
+
+struct sph_solver {
+  /* parameters */
+  sph_kernel_kind kernel_kind;
+  double kappa, spacing, cfl, dt_max, h_dry, u_stop;
+  double kappa1;              /* kappa of the one-dimensional length rule, min(kappa, SPH_KAPPA_1D) */
+  int slope_correction, has_yield;
+  int curved;                 /* 0: the bed's curvature is exactly zero in every cell (a plane), so
+                               * grad(g_c) = 0 without sampling it (terrain_sample is bilinear in
+                               * the cell values: zero at every centre is zero everywhere) */
+  rheo_params rheo;
+  double rho_s, rho_w, n, rho;
+  /* two phases: set 0 solid, set 1 fluid (docs/sph.md "Two phases") */
+  int two;                    /* 1 in two-phase runs */
+  double r_ws;                /* rho_w / rho_s */
+  drag_params drag;
+  unsigned char *nset;        /* set of each node (0 in one-phase runs) */
+  double *Hx;                 /* depth of the other set at the node (kernel sum with images) */
+  double *dch, *bh, *brho, *bsig, *bgn; /* solid nodes: drag C H, basal point of the column */
+  double *nu, *nv;            /* new velocities of the drag step */
+  double vol0[2], out_set[2]; /* initial volume and outflow of each set */
+  double scale_w;             /* volume scale of the fluid set */
+  double *lS;                 /* the lengths of the last end-of-step sum (the drag step's bins) */
+  double bin_halfS, l_maxS;   /* and its bin reach */
+  /* consolidation (docs/sph.md): the basal excess pressure carried by each solid node */
+  consol_params consol;
+  double cv;                  /* consolidation coefficient (m^2/s) */
+  double *pb;                 /* basal excess pore pressure of the node's column (Pa) */
+  double *hn0, *hs0;          /* column thickness H cos(theta) and own depth at the step start */
+  consol_columns *cols;       /* fd model: one column per solid node (node k: column k) */
+  consol_input *cin;
+  ptrdiff_t n_solid;          /* solid nodes (numbered 0 .. n_solid - 1) */
+  unsigned char *screen;      /* drainage screens per cell (copy of the terrain's), or NULL */
+  /* erosion (Hungr's law through src/common/erosion.c; docs/sph.md) */
+  erosion_params erosion;
+  double *erodible;           /* erodible depth left per cell (m), or NULL: no erosion */
+  double *ero_gain;           /* per node: the volume erosion adds in a step (m^3) */
+  double *ero_dz, *ero_f;     /* per cell: thickness eroded in this step, bulk volume per gridded
+                               * volume of each set (two values per cell) */
+  double eroded[2];           /* bulk volume eroded into each set (m^3) */
+  /* terrain: private copy, mirror lines and cos(theta) per cell */
+  terrain bed;
+  double *wall_w, *wall_e, *wall_s, *wall_n; /* x (or y) of the nearest wall face on each side */
+  double *cell_cth;
+  double *cell_zx, *cell_zy;  /* central-difference bed gradient per cell (terrain_cell_gradient) */
+  /* nodes (structure of arrays over the N nodes created; node k keeps number k) */
+  ptrdiff_t N, n_act;
+  ptrdiff_t *act;             /* active nodes in increasing order */
+  unsigned char *active;
+  ptrdiff_t *cell;            /* DEM cell of the node at the start of the step */
+  double *x, *y, *u, *v;      /* state */
+  double *m, *P, *l, *H;      /* volume, pore-pressure ratio, smoothing length, depth */
+  double *dl;                 /* sum_J m_J (-G_IJ) r_IJ^2 of the last depth sum: d(l^2 H)/dl / l */
+  double *dnn;                /* distance to the nearest other node of the set in the last depth sum
+                               * (0: none within the support) */
+  double *gc, *zx, *zy, *cth; /* bed at the node */
+  double *tdef;               /* friction time deferred to the second half-step (s) */
+  double *x0, *y0, *u0, *v0;  /* start of the step */
+  double *xs, *ys, *us, *vs;  /* RK4 stage state */
+  double *kx, *ky, *ku, *kv;  /* weighted sums of the stage derivatives */
+  double *ax, *ay, *hs;       /* stage acceleration and depth */
+  double *set, *out_pp;       /* node output: set number, basal pore pressure (Pa) */
+  /* neighbour bins and per-entry (bin-ordered) node data: volume, length, 1 / length, the bed at
+   * the entry (g_c, gradient, grad(g_c), cos(theta)); eS the gridding's weight sum of the entry */
+  sph_neigh nb;
+  double bin_floor, l_max;
+  double bin_half;            /* supports up to 2 bin_half are found through the bins; nodes with a
+                               * longer support are on the large-node list */
+  double *em, *el, *eil, *eg, *ezx, *ezy, *egx, *egy, *ecth, *eS;
+  unsigned char *eset;        /* set of the entry */
+  double *eh, *ex, *eP;       /* two phases, RK4 stage: own depth, other set's depth, P / h^2 */
+  ptrdiff_t n_large;
+  ptrdiff_t large[SPH_MAX_LARGE], large_bx[SPH_MAX_LARGE], large_by[SPH_MAX_LARGE];
+  /* gridded output */
+  double *out_h, *out_u, *out_v, *out_p;
+  double *out_hs, *out_hw, *out_n, *out_us, *out_vs, *out_uw, *out_vw; /* two phases */
+  ptrdiff_t gi0, gi1, gj0, gj1; /* cells gridded last time (empty when gi1 < gi0) */
+  int grid_valid;
+  /* bookkeeping */
+  double t;
+  long steps;
+  double volume0, outflow, scale;
+  diag_origin origin;         /* highest release cell, front threshold */
+  double node_steps, rhs_evals, pairs;
+  long fallbacks;             /* reflections that had to put a node back (diagnostic) */
+};
+
+/* ---------------------------------------------------------------- small helpers */
+
+static inline double sph__max(double a, double b) { return a > b ? a : b; }
+static inline double sph__min(double a, double b) { return a < b ? a : b; }
+
+/* r^2 inside the support 2 l: the one test that the gridding's two passes must share. */
+static inline int sph__inside(double r2, double l) { return r2 < 4.0 * l * l; }
+
+/* Kind of cell (i, j); outside the grid the kind of the outer boundary. */
+static inline int sph__kind(const sph_solver *s, ptrdiff_t i, ptrdiff_t j)
+{
+  const ro_grid *g = &s->bed.grid;
+  if (i < 0 || j < 0 || i >= g->nx || j >= g->ny)
+    return s->bed.boundary == BOUNDARY_WALL ? TERRAIN_WALL : TERRAIN_OPEN;
+  return s->bed.kind[j * g->nx + i];
+}
+
+/* Bilinear sample of a cell-centred field at (x, y), clamped to the grid (as terrain_sample). */
+static inline double sph__bilinear(const ro_grid *g, const double *f, double x, double y)
+{
+  ptrdiff_t i = 0, j = 0;
+  double fx = 0.0, fy = 0.0;
+  if (g->nx > 1) {
+    double q = (x - g->x0) / g->dx - 0.5;
+    if (!(q > 0.0)) q = 0.0;
+    if (q > (double)(g->nx - 1)) q = (double)(g->nx - 1);
+    i = (ptrdiff_t)q;
+    if (i > g->nx - 2) i = g->nx - 2;
+    fx = q - (double)i;
+  }
+  if (g->ny > 1) {
+    double q = (y - g->y0) / g->dy - 0.5;
+    if (!(q > 0.0)) q = 0.0;
+    if (q > (double)(g->ny - 1)) q = (double)(g->ny - 1);
+    j = (ptrdiff_t)q;
+    if (j > g->ny - 2) j = g->ny - 2;
+    fy = q - (double)j;
+  }
+  ptrdiff_t i1 = g->nx > 1 ? i + 1 : i, j1 = g->ny > 1 ? j + 1 : j;
+  double f00 = f[j * g->nx + i], f10 = f[j * g->nx + i1];
+  double f01 = f[j1 * g->nx + i], f11 = f[j1 * g->nx + i1];
+  return (1.0 - fy) * ((1.0 - fx) * f00 + fx * f10) + fy * ((1.0 - fx) * f01 + fx * f11);
+}
+
+/* Bed at a point: g_c, gradient, cos(theta), grad(g_c) (docs/model.md: g_c = g cos^2(theta) =
+ * g / (1 + |grad z|^2) with the slope correction, g otherwise). The gradient is the bilinear
+ * interpolation of the central-difference cell gradients: continuous, and equal to fv.c's gradient
+ * at cell centres. (terrain_sample's own gradient, the slope of the bilinear interpolant, is
+ * constant between cell-centre lines and one-sided on them, where the lattice nodes start: on a
+ * bowl z = a r^2 it is off by a dx.) The curvature for grad(g_c) comes from terrain_sample. */
+typedef struct {
+  double gc, zx, zy, cth, gcx, gcy;
+} sph__bedpt;
+
+static inline sph__bedpt sph__bed_at(const sph_solver *s, double x, double y)
+{
+  sph__bedpt b;
+  b.zx = sph__bilinear(&s->bed.grid, s->cell_zx, x, y);
+  b.zy = sph__bilinear(&s->bed.grid, s->cell_zy, x, y);
+  const basal_bed bb = basal_bed_at(b.zx, b.zy, s->slope_correction);
+  b.gc = bb.gc;
+  b.cth = bb.cth;
+  b.gcx = b.gcy = 0.0;
+  if (s->slope_correction && s->curved) {
+    terrain_point tp; /* the curvature, for grad(g_c) = -2 g grad(z) . hess(z) / q^2 */
+    terrain_sample(&s->bed, x, y, &tp);
+    const double c = -2.0 * RO_G / (bb.q * bb.q);
+    b.gcx = c * (b.zx * tp.kxx + b.zy * tp.kxy);
+    b.gcy = c * (b.zx * tp.kxy + b.zy * tp.kyy);
+  }
+  return b;
+}
+
+/* The kernel table of the solver's kernel kind, chosen at run time (the hot sums instantiate one
+ * copy per table instead: sph_sums.c). */
+static inline const sph_kernel *sph__kernel(const sph_solver *s)
+{
+  return &sph_kernel_table[s->kernel_kind == SPH_KERNEL_WENDLAND ? 1 : 0];
+}
+
+/* ---------------------------------------------------------------- basal glue */
+
+/* Bed-tangent speed for the horizontal velocity (U, V) on a bed of gradient (zx, zy) (rheology.h). */
+static inline double sph__bed_speed(const sph_solver *s, double zx, double zy, double U, double V)
+{
+  return rheo_bed_speed(U, V, zx, zy, s->slope_correction);
+}
+
+/* Whether node i is over a drainage screen (its cell at the start of the step), where the total
+ * basal pore pressure is zero and the grains carry the whole weight (basal_point). */
+static inline int sph__on_screen(const sph_solver *s, ptrdiff_t i) { return s->screen && s->screen[s->cell[i]]; }
+
+/* The basal point of one-phase node i of depth h on a bed of cos(theta) cth. */
+static inline rheo_point sph__basal(const sph_solver *s, ptrdiff_t i, double h, double cth)
+{
+  return basal_point(s->rho_s, s->rho_w, s->n, s->rho, cth, h * cth, s->P[i], sph__on_screen(s, i));
+}
+
+/* Implicit basal stress over dt on the horizontal velocity (U, V) of one-phase node i of depth h on
+ * a bed (zx, zy, cth): the factor (0..1) by which the velocity is scaled, through
+ * rheo_horizontal_factor as in the FV solver. */
+static inline double sph__friction_factor(const sph_solver *s, ptrdiff_t i, double h, double zx, double zy,
+                                          double cth, double U, double V, double dt)
+{
+  if (h <= s->h_dry) return 0.0;
+  const rheo_point pt = sph__basal(s, i, h, cth);
+  return rheo_horizontal_factor(&s->rheo, &pt, U, V, zx, zy, s->slope_correction, s->rho * pt.h, dt);
+}
+
+/* Submerged unit weight (1 - n)(rho_s - rho_w) g cos(theta) of the column of solid (or mixture)
+ * node i (Pa per m of slope-normal thickness), n its porosity: the fluid depth at the node over the
+ * column's in two phases, the release porosity in one phase. */
+static inline double sph__wsub(const sph_solver *s, ptrdiff_t i)
+{
+  const double H = s->H[i] + s->Hx[i];
+  const double n = s->two ? (H > 0.0 ? s->Hx[i] / H : 0.0) : s->n;
+  return basal_wsub(s->rho_s, s->rho_w, n, s->cth[i]);
+}
+
+/* The effective overburden (Pa) at the base of the column of solid (or mixture) node i: the basal
+ * excess pore pressure of the ratio P = 1. */
+static inline double sph__overburden(const sph_solver *s, ptrdiff_t i)
+{
+  return basal_overburden(sph__wsub(s, i), (s->H[i] + s->Hx[i]) * s->cth[i]);
+}
+
+/* The same for the gridded column of cell k: depth H of porosity n. */
+static inline double sph__cell_overburden(const sph_solver *s, ptrdiff_t k, double n, double H)
+{
+  return basal_overburden(basal_wsub(s->rho_s, s->rho_w, n, s->cell_cth[k]), H * s->cell_cth[k]);
+}
+
+/* ---------------------------------------------------------------- mirror images */
+
+/* Images of a coordinate p across the active mirror lines of one axis (ls, ss: position and side
+ * of the fluid; n of them): the identity first (with the own scan's constraint cl, cs), then with one
+ * line its mirror image; with two lines a < b (a channel of width W = b - a) the whole group they
+ * generate, p + 2kW and 2a - p + 2kW (images of images: a strip narrower than two supports is then
+ * still a symmetric channel), as far as they lie within reach of the channel, at most SPH_MAX_IMAGES
+ * periods on each side. Each image carries the line it lies behind (the constraint of its scan) and
+ * the sign of the flip (-1 for a reflection, +1 for a translation). The kernel sums (sph_sums.c)
+ * and the gridding (sph_output.c) use the same images. */
+typedef struct {
+  double q, l, sd, fs;
+} sph__img;
+
+/* Room for the images of one axis. */
+#define SPH__IMG_MAX (2 * (2 * SPH_MAX_IMAGES + 1))
+
+static inline int sph__images(double p, const double *ls, const double *ss, int n, double reach,
+                              double cl, double cs, sph__img *out)
+{
+  int m = 0;
+  out[m++] = (sph__img){p, cl, cs, 1.0};
+  if (n == 1) {
+    out[m++] = (sph__img){2.0 * ls[0] - p, ls[0], ss[0], -1.0};
+  } else if (n == 2) {
+    const double lo = ls[0], hi = ls[1], W = hi - lo;
+    for (int k = -SPH_MAX_IMAGES; k <= SPH_MAX_IMAGES; ++k) {
+      const double qr = 2.0 * lo - p + 2.0 * k * W, qt = p + 2.0 * k * W;
+      if (qr < lo ? lo - qr < reach : qr - hi < reach)
+        out[m++] = qr < lo ? (sph__img){qr, lo, ss[0], -1.0} : (sph__img){qr, hi, ss[1], -1.0};
+      if (k != 0 && (qt < lo ? lo - qt < reach : qt - hi < reach))
+        out[m++] = qt < lo ? (sph__img){qt, lo, ss[0], 1.0} : (sph__img){qt, hi, ss[1], 1.0};
+    }
+  }
+  return m;
+}
+
+/* ---------------------------------------------------------------- shared between the files */
+
+/* sph_sums.c: smoothing lengths and bin reach from the last depth sum; bins and per-entry data of
+ * the active nodes at (X, Y) with the smoothing lengths L; the end-of-step depth sum into the node
+ * arrays (sph__settle: bins, bed and depth at the current positions); an RK4 stage's depth and
+ * acceleration (hs, ax, ay) at the stage state (xs, ys, us, vs) over dt; the drag step's parcel
+ * means into (nu, nv) over tau (two phases) */
+void sph__lengths(sph_solver *s);
+void sph__bin(sph_solver *s, const double *X, const double *Y, const double *L);
+void sph__settle(sph_solver *s);
+void sph__stage_sums(sph_solver *s, double dt);
+void sph__parcel_sums(sph_solver *s, double tau);
+
+/* sph_sources.c: basal stress over dt (one phase; second: the half-step at the end), consolidation
+ * over dt, drag and basal stress over tau (two phases), one drag parcel (noinline: both ends of a
+ * pair get the same numbers), erosion over dt (1 if anything was eroded) */
+void sph__friction(sph_solver *s, double dt, int second);
+ro_status sph__consolidation(sph_solver *s, double dt);
+void sph__drag(sph_solver *s, double tau);
+__attribute__((noinline)) void sph__parcel(const sph_solver *s, ptrdiff_t i, ptrdiff_t k, double tau,
+                                           double vs[2], double vw[2]);
+int sph__erosion(sph_solver *s, double dt);
+
+/* sph_output.c: the gridding of the nodes onto the DEM cells (once per state: grid_valid), and its
+ * transpose: each node's share of a per-cell field (two values per cell, one per set) by the weights
+ * of the last gridding, times the node's volume, into out (per node) */
+void sph__grid(sph_solver *s);
+void sph__grid_shares(sph_solver *s, const double *fc, double *out);
+
+#endif

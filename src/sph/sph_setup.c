@@ -1,0 +1,372 @@
+/* sph_setup.c -- set-up and tear-down of the SPH solver (sph.h, sph_internal.h; docs/sph.md
+ * "Nodes"). */
+#include "sph_internal.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* kappa of the one-dimensional length rule l >= kappa_1 (m / H) / d_nn (sph__lengths): the support
+ * reaches past 2 kappa_1 ~ 2 spacings along a direction in which the nodes have moved apart; must
+ * exceed 0.68 (the value of l H s / m for a line of nodes at spacing s, cubic kernel) */
+#define SPH_KAPPA_1D 1.05
+/* Newton steps on l^2 H(l) = kappa^2 m at set-up (one per time step afterwards). */
+#define SPH_INIT_ITERATIONS 6
+/* Bins are never smaller than this fraction of the lattice support 2 kappa spacing. */
+#define SPH_BIN_FLOOR 0.25
+
+static void sph__free_all(sph_solver *s)
+{
+  if (!s) return;
+  double **arrs[] = {&s->wall_w, &s->wall_e, &s->wall_s, &s->wall_n, &s->cell_cth, &s->cell_zx,
+                     &s->cell_zy, &s->x, &s->y, &s->u, &s->v, &s->m, &s->P, &s->l, &s->H, &s->dl,
+                     &s->dnn, &s->gc, &s->zx, &s->zy, &s->cth, &s->tdef, &s->x0, &s->y0, &s->u0, &s->v0,
+                     &s->xs, &s->ys, &s->us, &s->vs, &s->kx, &s->ky, &s->ku, &s->kv, &s->ax, &s->ay,
+                     &s->hs, &s->set, &s->out_pp, &s->em, &s->el, &s->eil, &s->eg, &s->ezx, &s->ezy,
+                     &s->egx, &s->egy, &s->ecth, &s->eS, &s->out_h, &s->out_u, &s->out_v,
+                     &s->out_p, &s->Hx, &s->dch, &s->bh, &s->brho, &s->bsig, &s->bgn,
+                     &s->nu, &s->nv, &s->ero_gain, &s->eh, &s->ex, &s->eP, &s->out_hs, &s->out_hw, &s->out_n,
+                     &s->out_us, &s->out_vs, &s->out_uw, &s->out_vw, &s->lS,
+                     &s->pb, &s->hn0, &s->hs0};
+  for (size_t k = 0; k < sizeof arrs / sizeof arrs[0]; ++k) free(*arrs[k]);
+  consol_columns_free(s->cols);
+  free(s->cin);
+  free(s->screen);
+  free(s->erodible);
+  free(s->ero_dz);
+  free(s->ero_f);
+  free(s->nset);
+  free(s->eset);
+  free(s->act);
+  free(s->active);
+  free(s->cell);
+  free(s->bed.z);
+  free(s->bed.kind);
+  sph_neigh_clean(&s->nb);
+  free(s);
+}
+
+void sph_free(sph_solver *s) { sph__free_all(s); }
+
+/* ---------------------------------------------------------------- set-up */
+
+/* The out-of-memory error of the set-up. */
+static ro_status sph__no_memory(const sph_solver *s, const terrain *t)
+{
+  return ro_error(RO_ENOMEM, "sph: out of memory for %td nodes on a %td x %td grid", s->N, t->grid.nx,
+                  t->grid.ny);
+}
+
+/* The parameters of a case, the densities and the node count of the lattice (lat). */
+static void sph__set_params(sph_solver *s, const ro_case *c, const release *r, const sph_lattice *lat)
+{
+  s->kernel_kind = c->sph.kernel;
+  s->kappa = c->sph.kappa;
+  s->kappa1 = sph__min(s->kappa, SPH_KAPPA_1D);
+  s->spacing = lat->spacing;
+  s->cfl = c->solver.cfl;
+  s->dt_max = c->solver.dt_max;
+  s->h_dry = c->solver.h_dry;
+  s->u_stop = c->solver.u_stop;
+  s->slope_correction = c->solver.slope_correction;
+  s->rheo = c->rheology;
+  s->has_yield = rheo_has_yield(&s->rheo);
+  s->rho_s = c->material.rho_s;
+  s->rho_w = c->material.rho_w;
+  s->n = r->porosity;
+  s->rho = basal_mixture_density(s->rho_s, s->rho_w, s->n);
+  s->two = c->solver.phases == 2;
+  s->r_ws = s->two ? s->rho_w / s->rho_s : 0.0;
+  s->drag = c->drag;
+  if (!s->two) s->drag.law = DRAG_NONE;
+  s->consol = c->consolidation;
+  s->cv = consol_case_cv(c, r->porosity);
+  s->N = lat->nodes;
+  s->n_act = lat->nodes;
+  s->gi1 = s->gj1 = -1;
+}
+
+/* The private bed, every per-cell and per-node array (zeroed) and the neighbour bins: RO_OK, or
+ * RO_ENOMEM with the error reported. */
+static ro_status sph__allocate(sph_solver *s, const terrain *t)
+{
+  const ro_grid *g = &t->grid;
+  const ptrdiff_t nc = ro_grid_size(g), N = s->N;
+  if (!terrain_copy_bed(&s->bed, t)) return sph__no_memory(s, t);
+  double **cells[] = {&s->wall_w, &s->wall_e, &s->wall_s, &s->wall_n, &s->cell_cth,
+                      &s->cell_zx, &s->cell_zy, &s->out_h, &s->out_u, &s->out_v, &s->out_p,
+                      &s->out_hs, &s->out_hw, &s->out_n, &s->out_us, &s->out_vs, &s->out_uw,
+                      &s->out_vw};
+  for (size_t k = 0; k < sizeof cells / sizeof cells[0]; ++k)
+    if (!(*cells[k] = calloc((size_t)nc, sizeof(double)))) return sph__no_memory(s, t);
+  double **nodes[] = {&s->x, &s->y, &s->u, &s->v, &s->m, &s->P, &s->l, &s->H, &s->dl,
+                      &s->dnn, &s->gc, &s->zx, &s->zy, &s->cth, &s->tdef, &s->x0, &s->y0, &s->u0, &s->v0,
+                      &s->xs, &s->ys, &s->us, &s->vs, &s->kx, &s->ky, &s->ku, &s->kv, &s->ax,
+                      &s->ay, &s->hs, &s->set, &s->out_pp, &s->em, &s->el, &s->eil, &s->eg,
+                      &s->ezx, &s->ezy, &s->egx, &s->egy, &s->ecth, &s->eS, &s->Hx,
+                      &s->dch, &s->bh, &s->brho, &s->bsig, &s->bgn, &s->nu, &s->nv, &s->ero_gain, &s->eh,
+                      &s->ex, &s->eP, &s->lS, &s->pb, &s->hn0, &s->hs0};
+  for (size_t k = 0; k < sizeof nodes / sizeof nodes[0]; ++k)
+    if (!(*nodes[k] = calloc((size_t)N, sizeof(double)))) return sph__no_memory(s, t);
+  s->act = malloc((size_t)N * sizeof *s->act);
+  s->cell = malloc((size_t)N * sizeof *s->cell);
+  s->active = malloc((size_t)N);
+  s->nset = calloc((size_t)N, 1);
+  s->eset = calloc((size_t)N, 1);
+  if (!s->act || !s->cell || !s->active || !s->nset || !s->eset) return sph__no_memory(s, t);
+  /* bins: never smaller than a fraction of the lattice support, at most 4 per node */
+  const double Lx = (double)g->nx * g->dx, Ly = (double)g->ny * g->dy;
+  s->bin_floor = SPH_BIN_FLOOR * 2.0 * s->kappa * s->spacing;
+  double fx = ceil((Lx + 2.0 * s->bin_floor) / s->bin_floor) + 3.0;
+  double fy = ceil((Ly + 2.0 * s->bin_floor) / s->bin_floor) + 3.0;
+  double cap = sph__min(fx * fy, 4.0 * (double)N + 4096.0);
+  if (sph_neigh_init(&s->nb, N, (ptrdiff_t)cap) != RO_OK) return RO_ENOMEM; /* reported there */
+  return RO_OK;
+}
+
+/* Mirror lines per cell: the nearest wall face along the cell's row (west, east) and column (south,
+ * north), the grid edge when it is a wall; none (+-infinity) beyond an open cell or an open edge. */
+static void sph__wall_lines(sph_solver *s)
+{
+  const ro_grid *g = &s->bed.grid;
+  const int wall_edge = s->bed.boundary == BOUNDARY_WALL;
+  for (ptrdiff_t j = 0; j < g->ny; ++j) {
+    double last = wall_edge ? g->x0 : -INFINITY;
+    for (ptrdiff_t i = 0; i < g->nx; ++i) {
+      ptrdiff_t k = j * g->nx + i;
+      if (s->bed.kind[k] == TERRAIN_WALL) last = g->x0 + (double)(i + 1) * g->dx;
+      else if (s->bed.kind[k] == TERRAIN_OPEN) last = -INFINITY;
+      s->wall_w[k] = s->bed.kind[k] == TERRAIN_INSIDE ? last : -INFINITY;
+    }
+    last = wall_edge ? g->x0 + (double)g->nx * g->dx : INFINITY;
+    for (ptrdiff_t i = g->nx - 1; i >= 0; --i) {
+      ptrdiff_t k = j * g->nx + i;
+      if (s->bed.kind[k] == TERRAIN_WALL) last = g->x0 + (double)i * g->dx;
+      else if (s->bed.kind[k] == TERRAIN_OPEN) last = INFINITY;
+      s->wall_e[k] = s->bed.kind[k] == TERRAIN_INSIDE ? last : INFINITY;
+    }
+  }
+  for (ptrdiff_t i = 0; i < g->nx; ++i) {
+    double last = wall_edge ? g->y0 : -INFINITY;
+    for (ptrdiff_t j = 0; j < g->ny; ++j) {
+      ptrdiff_t k = j * g->nx + i;
+      if (s->bed.kind[k] == TERRAIN_WALL) last = g->y0 + (double)(j + 1) * g->dy;
+      else if (s->bed.kind[k] == TERRAIN_OPEN) last = -INFINITY;
+      s->wall_s[k] = s->bed.kind[k] == TERRAIN_INSIDE ? last : -INFINITY;
+    }
+    last = wall_edge ? g->y0 + (double)g->ny * g->dy : INFINITY;
+    for (ptrdiff_t j = g->ny - 1; j >= 0; --j) {
+      ptrdiff_t k = j * g->nx + i;
+      if (s->bed.kind[k] == TERRAIN_WALL) last = g->y0 + (double)j * g->dy;
+      else if (s->bed.kind[k] == TERRAIN_OPEN) last = INFINITY;
+      s->wall_n[k] = s->bed.kind[k] == TERRAIN_INSIDE ? last : INFINITY;
+    }
+  }
+}
+
+/* Per-cell geometry: mirror lines, bed gradient and cos(theta); the release origin of the
+ * diagnostics; whether the bed is curved anywhere. */
+static void sph__set_geometry(sph_solver *s, const ro_case *c, const terrain *t, const release *r)
+{
+  const ro_grid *g = &t->grid;
+  const ptrdiff_t nc = ro_grid_size(g);
+  sph__wall_lines(s);
+  for (ptrdiff_t j = 0; j < g->ny; ++j)
+    for (ptrdiff_t i = 0; i < g->nx; ++i) {
+      ptrdiff_t k = ro_grid_index(g, i, j);
+      double gx, gy;
+      terrain_cell_gradient(t, i, j, &gx, &gy);
+      s->cell_zx[k] = gx;
+      s->cell_zy[k] = gy;
+      s->cell_cth[k] = basal_bed_at(gx, gy, s->slope_correction).cth;
+    }
+  s->origin = diag_release_origin(t, r, s->h_dry);
+  s->curved = c->erosion.law != EROSION_NONE; /* erosion reshapes the bed */
+  for (ptrdiff_t k = 0; k < nc && !s->curved; ++k) {
+    terrain_point tp;
+    terrain_sample(t, ro_grid_xc(g, k % g->nx), ro_grid_yc(g, k / g->nx), &tp);
+    s->curved = tp.kxx != 0.0 || tp.kxy != 0.0 || tp.kyy != 0.0;
+  }
+}
+
+/* The release volume of each set (vset): sum_c (1 - n_c) d_c dx dy and sum_c n_c d_c dx dy in two
+ * phases, the release volume in one. */
+static void sph__release_volumes(const sph_solver *s, const terrain *t, const release *r, double vset[2])
+{
+  const ro_grid *g = &t->grid;
+  const ptrdiff_t nc = ro_grid_size(g);
+  vset[0] = vset[1] = 0.0;
+  if (s->two) {
+    for (ptrdiff_t k = 0; k < nc; ++k)
+      if (t->kind[k] == TERRAIN_INSIDE && r->depth[k] > 0.0) {
+        const double n_c = r->porosity_cell ? r->porosity_cell[k] : r->porosity;
+        vset[0] += (1.0 - n_c) * r->depth[k];
+        vset[1] += n_c * r->depth[k];
+      }
+    vset[0] *= g->dx * g->dy;
+    vset[1] *= g->dx * g->dy;
+  } else {
+    vset[0] = r->volume;
+  }
+}
+
+/* The lattice nodes over the released inside cells, set by set (solid first), with volume
+ * frac depth sp^2 (frac the set's part of the cell's bulk, 1 in one phase), the release's P on the
+ * solid (or mixture) nodes and the lattice smoothing length; the volume laid out per set (vsum). */
+static void sph__lay_nodes(sph_solver *s, const terrain *t, const release *r, const sph_lattice *lat,
+                           double vsum[2])
+{
+  const ro_grid *g = &t->grid;
+  const double sp = lat->spacing;
+  const ptrdiff_t na = (ptrdiff_t)lat->na, nbl = (ptrdiff_t)lat->nb;
+  const double pr = sph__min(1.0, sph__max(0.0, r->pore_pressure));
+  ptrdiff_t n = 0;
+  vsum[0] = vsum[1] = 0.0;
+  for (int set = 0; set <= s->two; ++set)
+    for (ptrdiff_t b = 0; b < nbl; ++b)
+      for (ptrdiff_t a = 0; a < na; ++a) {
+        double x = g->x0 + ((double)a + 0.5) * sp, y = g->y0 + ((double)b + 0.5) * sp;
+        ptrdiff_t i = sph_cell_col(g, x), j = sph_cell_row(g, y);
+        if (i < 0 || j < 0 || i >= g->nx || j >= g->ny) continue;
+        ptrdiff_t k = j * g->nx + i;
+        if (t->kind[k] != TERRAIN_INSIDE || !(r->depth[k] > 0.0)) continue;
+        double frac = 1.0;
+        if (s->two) {
+          const double n_c = r->porosity_cell ? r->porosity_cell[k] : r->porosity;
+          frac = set == 0 ? 1.0 - n_c : n_c;
+          if (!(frac > 0.0)) continue;
+        }
+        s->x[n] = x;
+        s->y[n] = y;
+        s->m[n] = frac * sph__bilinear(g, r->depth, x, y) * sp * sp;
+        s->P[n] = set == 0 ? pr : 0.0;
+        s->l[n] = s->kappa * sp;
+        s->cell[n] = k;
+        s->act[n] = n;
+        s->active[n] = 1;
+        s->nset[n] = (unsigned char)set;
+        s->set[n] = (double)set;
+        vsum[set] += s->m[n];
+        ++n;
+      }
+}
+
+/* The nodes: volume depth * sp^2 with the depth sampled bilinearly, then scaled to the release.
+ * Two phases: at each lattice point a solid node of volume (1 - n) depth sp^2 and a fluid node of
+ * volume n depth sp^2 (n the release porosity of the point's cell), solid nodes first; each set
+ * is scaled to its own release volume sum_c (1 - n_c) d_c dx dy, sum_c n_c d_c dx dy. */
+static void sph__set_nodes(sph_solver *s, const terrain *t, const release *r, const sph_lattice *lat)
+{
+  double vset[2], vsum[2]; /* release volume of each set, volume laid out */
+  sph__release_volumes(s, t, r, vset);
+  sph__lay_nodes(s, t, r, lat, vsum);
+  const ptrdiff_t N = s->N;
+  for (int set = 0; set <= s->two; ++set) {
+    const double sc = vsum[set] > 0.0 ? vset[set] / vsum[set] : 1.0;
+    if (set == 0) s->scale = sc;
+    else s->scale_w = sc;
+    double v0 = 0.0;
+    ptrdiff_t kmax = -1;
+    for (ptrdiff_t k = 0; k < N; ++k) {
+      if (s->nset[k] != set) continue;
+      s->m[k] *= sc;
+      v0 += s->m[k];
+      if (kmax < 0 || s->m[k] > s->m[kmax]) kmax = k;
+    }
+    /* the rounding of the scaled volumes goes to the largest node (a relative change ~1e-16) */
+    if (kmax >= 0) s->m[kmax] += vset[set] - v0;
+    v0 = 0.0;
+    for (ptrdiff_t k = 0; k < N; ++k)
+      if (s->nset[k] == set) v0 += s->m[k];
+    s->vol0[set] = v0;
+  }
+  s->volume0 = s->vol0[0] + s->vol0[1];
+}
+
+/* The drainage screens and erosion's erodible depth: RO_OK, or RO_ENOMEM with the error reported. */
+static ro_status sph__set_masks(sph_solver *s, const ro_case *c, const terrain *t)
+{
+  const ptrdiff_t nc = ro_grid_size(&t->grid);
+  if (t->screen) {
+    if (!(s->screen = malloc((size_t)nc))) return sph__no_memory(s, t);
+    memcpy(s->screen, t->screen, (size_t)nc);
+  }
+  s->erosion = c->erosion;
+  if (s->erosion.law != EROSION_NONE && t->erodible) { /* check_case refused erosion without it */
+    s->erodible = malloc((size_t)nc * sizeof(double));
+    s->ero_dz = calloc((size_t)nc, sizeof(double));
+    s->ero_f = calloc(2 * (size_t)nc, sizeof(double));
+    if (!s->erodible || !s->ero_dz || !s->ero_f) return sph__no_memory(s, t);
+    memcpy(s->erodible, t->erodible, (size_t)nc * sizeof(double));
+  }
+  return RO_OK;
+}
+
+/* Depth and smoothing length consistent with each other: from the lattice length, SPH_INIT_ITERATIONS
+ * Newton steps of sph__lengths, each followed by the depth sum. */
+static void sph__settle_lengths(sph_solver *s)
+{
+  s->l_max = s->kappa * s->spacing;
+  s->bin_half = s->l_max;
+  sph__settle(s);
+  for (int it = 0; it < SPH_INIT_ITERATIONS; ++it) {
+    sph__lengths(s);
+    sph__settle(s);
+  }
+}
+
+/* The solid node count, and with consolidation the basal excess pressure the solid nodes carry: P
+ * times the submerged weight of the node's column (fv.c's initial value), and the fd columns in the
+ * first mode cos(pi zeta / 2) (seed 001 Eq. 19), drained at the base over a screen. RO_OK, or the
+ * error (reported). */
+static ro_status sph__set_consolidation(sph_solver *s, const ro_case *c, const terrain *t)
+{
+  s->n_solid = 0;
+  for (ptrdiff_t k = 0; k < s->N; ++k) s->n_solid += s->nset[k] == 0;
+  if (s->consol.model == CONSOL_NONE) return RO_OK;
+  for (ptrdiff_t k = 0; k < s->n_solid; ++k)
+    s->pb[k] = s->P[k] * sph__overburden(s, k);
+  if (s->consol.model != CONSOL_FD) return RO_OK;
+  ro_status st = consol_columns_alloc(&s->cols, s->n_solid, c->consolidation.nz,
+                                      c->consolidation.integrator, c->consolidation.rtol,
+                                      c->consolidation.atol);
+  if (st != RO_OK) return st;
+  if (!(s->cin = calloc((size_t)s->n_solid, sizeof *s->cin))) return sph__no_memory(s, t);
+  const ptrdiff_t nz = c->consolidation.nz;
+  for (ptrdiff_t k = 0; k < s->n_solid; ++k) {
+    double *col = consol_column(s->cols, k);
+    basal_first_mode(col, nz, s->pb[k]);
+    if (s->screen && s->screen[s->cell[k]]) col[0] = s->pb[k] = 0.0;
+  }
+  return RO_OK;
+}
+
+ro_status sph_create(sph_solver **out, const ro_case *c, const terrain *t, const release *r)
+{
+  *out = NULL;
+  /* check_case (src/check.c) refused what cannot run: the kernel is known, the lattice has nodes */
+  sph_lattice lat; /* x0 + (a + 1/2) sp, y0 + (b + 1/2) sp over the grid */
+  sph_lattice_count(c, t, r, &lat);
+  if (lat.nodes == 0) /* check_case refuses such a case with the key and its line */
+    return ro_error(RO_EINPUT, "sph: [sph] spacing = %g m: no node of the lattice on a released cell",
+                    lat.spacing);
+  sph_solver *s = calloc(1, sizeof *s);
+  if (!s) return ro_error(RO_ENOMEM, "sph: out of memory");
+  sph__set_params(s, c, r, &lat);
+  ro_status st = sph__allocate(s, t);
+  if (st == RO_OK) {
+    sph__set_geometry(s, c, t, r);
+    sph__set_nodes(s, t, r, &lat);
+    st = sph__set_masks(s, c, t);
+  }
+  if (st == RO_OK) {
+    sph__settle_lengths(s);
+    st = sph__set_consolidation(s, c, t);
+  }
+  if (st != RO_OK) {
+    sph__free_all(s);
+    return st;
+  }
+  *out = s;
+  return RO_OK;
+}
