@@ -76,7 +76,7 @@ tests_test_output_LDADD = $(TEST_LIBS)
 tests_test_rheology_SOURCES = tests/test_rheology.c tests/testutil.h
 tests_test_rheology_CPPFLAGS = $(TEST_CPPFLAGS)
 tests_test_rheology_LDADD = $(TEST_LIBS)
-tests_test_fv_SOURCES = tests/test_fv.c tests/testutil.h tests/sim.h \
+tests_test_fv_SOURCES = tests/test_fv.c tests/testutil.h tests/sim.h tests/incline.h \
 	src/common/exact.c src/common/exact.h
 tests_test_fv_CPPFLAGS = $(TEST_CPPFLAGS)
 tests_test_fv_LDADD = $(TEST_LIBS)
@@ -95,7 +95,7 @@ tests_test_riemann_SOURCES = tests/test_riemann.c tests/testutil.h
 tests_test_riemann_CPPFLAGS = $(TEST_CPPFLAGS)
 tests_test_riemann_LDADD = $(TEST_LIBS)
 
-tests_test_sph_SOURCES = tests/test_sph.c tests/testutil.h tests/sim.h \
+tests_test_sph_SOURCES = tests/test_sph.c tests/testutil.h tests/sim.h tests/incline.h \
 	src/common/exact.c src/common/exact.h
 tests_test_sph_CPPFLAGS = $(TEST_CPPFLAGS)
 tests_test_sph_LDADD = $(TEST_LIBS)

@@ -19,6 +19,7 @@
 #include "release.h"
 #include "terrain.h"
 #include "sim.h"
+#include "incline.h"
 
 #define G 9.81
 
@@ -332,123 +333,53 @@ static void t_voellmy_slab(void **state)
 
 /* ------------------------------------------------------------------ granular flows on an incline */
 
-/* The exact solutions of granular flow on a rough incline (theta = 35 deg, Coulomb delta = 20 deg,
- * dry material), bed-normal thickness h and distance s along the bed: the dam break of Mangeney et
- * al. (2000) and the parabolic cap of Savage and Hutter (1989), both solutions of the bed-normal
- * (Savage-Hutter) equations (docs/model.md "Frames"). The grid is horizontal: x = s cos(theta),
- * H = h / cos(theta). One row, 48 m of slope. Returned: the L1 error of h (m) over s in [s_lo, 48],
- * the front (the largest s where h = 1 % of the initial peak, linear between cell centres) and the
- * peak of h, numerical and exact. */
-#define INC_THETA (35.0 * M_PI / 180.0)
-#define INC_DELTA (20.0 * M_PI / 180.0)
-#define INC_LEN 48.0
-
-typedef struct {
-  double l1, l1_smooth, front, front_exact, peak, peak_exact;
-} incline_result;
-
-static double incline_front(const double *h, int n, double ds, double thr)
+/* One run of the incline cases of incline.h with FV on one row. */
+static incline_result incline_run(int cap, int nx, const char *frame)
 {
-  for (int i = n - 1; i > 0; --i)
-    if (h[i - 1] > thr) { /* between centres i - 1 and i */
-      const double s0 = (i - 0.5) * ds, f = (h[i - 1] - thr) / (h[i - 1] - h[i]);
-      return s0 + f * ds;
-    }
-  return 0.0;
-}
-
-static incline_result incline_run(int cap, int nx, const char *frame, double t_end)
-{
-  const double ct = cos(INC_THETA), dx = INC_LEN * ct / nx, ds = INC_LEN / nx;
-  char text[1024], rel[256];
-  if (cap)
-    snprintf(rel, sizeof rel, "type = cap\nxc = %.17g\nrx = %.17g\nyc = 0\nry = 1e9\ndepth = 1\n", 15.0 * ct, 10.0 * ct);
-  else snprintf(rel, sizeof rel, "type = box\nx_min = %.17g\nx_max = %.17g\ny_min = -1\ny_max = 1e6\ndepth = 1\n", 8.0 * ct, 24.0 * ct);
-  snprintf(text, sizeof text,
-           "[terrain]\ntype = plane\nslope_deg = 35\nnx = %d\nny = 1\ndx = %.17g\nz0 = 40\nboundary = wall\n"
-           "[release]\n%sdepth_normal = yes\nporosity = 0\n[material]\nrho_s = 2000\nrho_w = 0\n"
-           "[rheology]\nlaw = coulomb\ntan_phi = %.17g\n[solver]\nframe = %s\nh_dry = 1e-8\n",
-           nx, dx, rel, tan(INC_DELTA), frame);
+  char text[1024];
+  incline_case(text, sizeof text, cap, nx, 1, "fv", frame);
   sim s;
   sim_open(&s, text);
   sim_start(&s);
-  sim_run(&s, t_end);
+  sim_run(&s, incline_t_end(cap));
   output_frame fr;
   fv_frame(s.fv, &fr);
-  double *h = malloc((size_t)nx * sizeof *h), *he = malloc((size_t)nx * sizeof *he);
-  assert_non_null(h);
-  assert_non_null(he);
-  incline_result res = {0};
-  const double s_lo = cap ? 0.0 : 20.0; /* the dam break: clear of the wave from the reservoir's back */
-  for (int i = 0; i < nx; ++i) {
-    const double si = (i + 0.5) * ds;
-    double u, L = 0.0;
-    h[i] = fr.depth[i] * ct;
-    if (cap) exact_cap(si, t_end, 15.0, 1.0, 10.0, INC_THETA, INC_DELTA, G, &he[i], &u, &L);
-    else exact_mangeney(si, t_end, 24.0, 1.0, INC_THETA, INC_DELTA, G, &he[i], &u);
-    if (si >= s_lo) res.l1 += fabs(h[i] - he[i]) * ds;
-    /* the cap's smooth part: |xi| < 0.8 L, away from its fronts */
-    if (cap && fabs(si - 15.0 - 0.5 * G * (sin(INC_THETA) - ct * tan(INC_DELTA)) * t_end * t_end) < 0.8 * L)
-      res.l1_smooth += fabs(h[i] - he[i]) * ds;
-    if (h[i] > res.peak) res.peak = h[i];
-  }
-  res.front = incline_front(h, nx, ds, 0.01);
-  /* exact front and peak in closed form */
-  const double a = G * (sin(INC_THETA) - cos(INC_THETA) * tan(INC_DELTA)), gp = G * ct;
-  if (cap) {
-    double hh, u, L;
-    exact_cap(15.0 + 0.5 * a * t_end * t_end, t_end, 15.0, 1.0, 10.0, INC_THETA, INC_DELTA, G, &hh, &u, &L);
-    res.peak_exact = hh;
-    res.front_exact = 15.0 + 0.5 * a * t_end * t_end + L * sqrt(1.0 - 0.01 * L / 10.0);
-  } else {
-    res.peak_exact = 1.0;
-    /* h = (2 c0 - xi / t)^2 / (9 g') = 0.01: xi = t (2 c0 - 0.3 sqrt(g')) */
-    res.front_exact = 24.0 + 0.5 * a * t_end * t_end + t_end * (2.0 * sqrt(gp) - 0.3 * sqrt(gp));
-  }
-  free(h);
-  free(he);
+  const incline_result r = incline_measure(cap, nx, fr.depth);
   sim_close(&s);
-  return res;
+  return r;
 }
 
-/* Mangeney's dam break and the Savage-Hutter cap with frame = bed_normal: front and peak within 1 %
- * at the finest grid, the L1 error falling with dx; the projected frame, run beside them, misses
- * the front by more than 5 % (its pressure is 1/cos^2(theta) = 1.49 times too large). */
+/* Mangeney's dam break and the Savage-Hutter cap (incline.h) with frame = bed_normal: front advance
+ * and peak within 1 % at the finest grid, the L1 error falling with dx at order > 0.8, and on the
+ * cap's smooth part at order > 1; the projected frame, run beside them, misses the front's advance
+ * by more than 5 % (its pressure is 1/cos^2(theta) = 1.49 times too large). */
 static void t_incline_exact(void **state)
 {
   (void)state;
   const double n[3] = {200, 400, 800};
   for (int cap = 0; cap < 2; ++cap) {
-    const double t_end = cap ? 3.0 : 2.0;
     double e[3], es[3];
     incline_result r[3];
     for (int k = 0; k < 3; ++k) {
-      r[k] = incline_run(cap, (int)n[k], "bed_normal", t_end);
+      r[k] = incline_run(cap, (int)n[k], "bed_normal");
+      incline_print("bed_normal", cap, (int)n[k], &r[k]);
       e[k] = r[k].l1;
       es[k] = r[k].l1_smooth;
-      print_message("%s bed_normal nx = %3.0f: L1 %.4e m, front %.3f m (exact %.3f, %+.2f %%), peak %.4f m "
-                    "(exact %.4f, %+.2f %%)\n", cap ? "cap" : "dam break", n[k], e[k], r[k].front, r[k].front_exact,
-                    100 * (r[k].front - r[k].front_exact) / r[k].front_exact, r[k].peak, r[k].peak_exact,
-                    100 * (r[k].peak - r[k].peak_exact) / r[k].peak_exact);
     }
-    const double p = fit_order(n, e, 3);
+    const double p = fit_order(n, e, 3), s_ref = incline_s_ref(cap);
     print_message("%s bed_normal: observed order %.2f\n", cap ? "cap" : "dam break", p);
     assert_true(e[1] < e[0] && e[2] < e[1]);
     assert_true(p > 0.8);
     if (cap) { /* second order on the smooth part */
       const double ps = fit_order(n, es, 3);
-      print_message("cap bed_normal: L1 on |xi| < 0.8 L %.3e, %.3e, %.3e m, observed order %.2f\n", es[0], es[1], es[2], ps);
+      print_message("cap bed_normal: L1 on |xi| < 0.8 L %.3e, %.3e, %.3e m, observed order %.2f\n", es[0], es[1],
+                    es[2], ps);
       assert_true(ps > 1.0);
     }
-    /* the front's advance (from the dam, or from the cap's initial front) and the peak within 1 % */
-    const double s_ref = cap ? 25.0 : 24.0;
     assert_close(r[2].front - s_ref, r[2].front_exact - s_ref, 0.01, 0.0);
     assert_close(r[2].peak, r[2].peak_exact, 0.01, 0.0);
-    const incline_result q = incline_run(cap, 800, "projected", t_end);
-    print_message("%s projected  nx = 800: L1 %.4e m, front %.3f m (%+.2f %% of the advance), peak %.4f m (%+.2f %%)\n",
-                  cap ? "cap" : "dam break", q.l1, q.front,
-                  100 * (q.front - q.front_exact) / (q.front_exact - s_ref), q.peak,
-                  100 * (q.peak - q.peak_exact) / q.peak_exact);
+    const incline_result q = incline_run(cap, 800, "projected");
+    incline_print("projected ", cap, 800, &q);
     assert_true(fabs(q.front - q.front_exact) > 0.05 * (q.front_exact - s_ref));
   }
 }

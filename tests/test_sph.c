@@ -36,6 +36,7 @@
 #include "sph/sph.h"
 #include "terrain.h"
 #include "sim.h"
+#include "incline.h"
 
 #define G 9.81
 
@@ -1370,6 +1371,55 @@ static void t_create_errors(void **state)
   sim_close(&s);
 }
 
+/* ------------------------------------------------------------------ granular flows on an incline */
+
+/* One run of the incline cases of incline.h with SPH on five rows (walls at the sides); the gridded
+ * depth of the middle row. */
+static incline_result incline_run(int cap, int nx, const char *frame)
+{
+  char text[1024];
+  incline_case(text, sizeof text, cap, nx, 5, "sph", frame);
+  sim s;
+  sim_open(&s, text);
+  sim_start(&s);
+  sim_run(&s, incline_t_end(cap));
+  output_frame fr;
+  sph_frame(s.sph, &fr);
+  const incline_result r = incline_measure(cap, nx, fr.depth + 2 * nx);
+  sim_close(&s);
+  return r;
+}
+
+/* The same verification as FV's t_incline_exact with SPH and frame = bed_normal: the L1 error falls
+ * with the spacing; at the finest spacing the cap's front advance and peak within 1 % and the dam
+ * break's peak within 1 %. The dam break's front advance lags by 3-3.5 % at every spacing (measured
+ * -3.5, -2.7, -3.4 %: it does not converge, the SPH front lag of docs/sph.md), so it is held to 4 %,
+ * and the L1 orders are 0.55 (dam) and 0.57 (cap) where FV has 1.1 and 1.7; the projected frame
+ * misses the front's advance by more than 5 % (9.6 % and 13.4 %). */
+static void t_incline_exact(void **state)
+{
+  (void)state;
+  const double n[3] = {100, 200, 400};
+  for (int cap = 0; cap < 2; ++cap) {
+    double e[3];
+    incline_result r[3];
+    for (int k = 0; k < 3; ++k) {
+      r[k] = incline_run(cap, (int)n[k], "bed_normal");
+      incline_print("bed_normal", cap, (int)n[k], &r[k]);
+      e[k] = r[k].l1;
+    }
+    const double p = fit_order(n, e, 3), s_ref = incline_s_ref(cap);
+    print_message("%s bed_normal: observed order %.2f\n", cap ? "cap" : "dam break", p);
+    assert_true(e[1] < e[0] && e[2] < e[1]);
+    assert_true(p > 0.5);
+    assert_close(r[2].front - s_ref, r[2].front_exact - s_ref, cap ? 0.01 : 0.04, 0.0);
+    assert_close(r[2].peak, r[2].peak_exact, 0.01, 0.0);
+    const incline_result q = incline_run(cap, 400, "projected");
+    incline_print("projected ", cap, 400, &q);
+    assert_true(fabs(q.front - q.front_exact) > 0.05 * (q.front_exact - s_ref));
+  }
+}
+
 /* A whole run through run_case: the netCDF file has the gridded fields and the node variables. */
 static void t_run_case(void **state)
 {
@@ -1456,6 +1506,7 @@ int main(void)
       cmocka_unit_test(t_erosion_slab),
       cmocka_unit_test(t_create_errors),
       cmocka_unit_test(t_run_case),
+      cmocka_unit_test(t_incline_exact),
   };
   if (getenv("TEST_SPH_FILTER")) cmocka_set_test_filter(getenv("TEST_SPH_FILTER")); /* e.g. "t_two*" */
   return cmocka_run_group_tests(tests, NULL, NULL);
