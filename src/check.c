@@ -52,14 +52,10 @@ static int check__screens(const ro_case *c)
   return c->screens.file[0] || strspn(c->screens.rectangles, " \t;") != strlen(c->screens.rectangles);
 }
 
-/* What the physics and the solvers need of the parameters alone. */
-static ro_status check__params(const ro_case *c)
+/* The solver's options: the flux, the frame and the release's depth convention. */
+static ro_status check__solver(const ro_case *c)
 {
-  char v1[96], v2[96];
-  const char *sec, *key;
-  ro_status st;
-  const int two = c->solver.phases == 2;
-
+  char v1[96];
   /* the Riemann solver of the face fluxes belongs to the finite volumes */
   if (c->solver.method != SOLVER_FV && c->solver.flux != FLUX_HLL)
     return caseio_fail(c, RO_EINPUT, "solver", "flux",
@@ -77,6 +73,15 @@ static ro_status check__params(const ro_case *c)
     return caseio_fail(c, RO_EINPUT, "release", "depth_normal",
                        "a level release is a free-surface elevation, its depths are vertical, and [release] "
                        "type = level; allowed with it: depth_normal = false (the default)");
+  return RO_OK;
+}
+
+/* One or two phases: drag and the densities. */
+static ro_status check__phases(const ro_case *c)
+{
+  char v1[96];
+  const char *sec, *key;
+  const int two = c->solver.phases == 2;
 
   /* drag acts between the phases */
   if (!two && c->drag.law != DRAG_NONE)
@@ -103,6 +108,14 @@ static ro_status check__params(const ro_case *c)
                        "rho_s kg/m^3 ([material] rho_s = %s)",
                        caseio_value(c, "material", "rho_s", v1, sizeof v1));
   }
+  return RO_OK;
+}
+
+/* The basal law and erosion. */
+static ro_status check__laws(const ro_case *c)
+{
+  char v1[96];
+  const char *sec, *key;
 
   /* the rheology (the key table bounds the other laws' parameters away from 0) */
   if ((c->rheology.law == RHEO_BINGHAM || c->rheology.law == RHEO_NEWTONIAN) && !(c->rheology.mu > 0.0)) {
@@ -129,6 +142,15 @@ static ro_status check__params(const ro_case *c)
                        "allowed: [erosion] max_depth > 0 m or an erodible-depth raster [erosion] file",
                        caseio_value(c, "erosion", "max_depth", v1, sizeof v1));
   }
+  return RO_OK;
+}
+
+/* Screens and consolidation. */
+static ro_status check__consolidation(const ro_case *c)
+{
+  char v1[96], v2[96];
+  const char *sec, *key;
+  const int two = c->solver.phases == 2;
 
   /* drainage screens act through the fd columns (model = cosine: caseio_validate) */
   if (check__screens(c) && c->consolidation.model != CONSOL_FD) {
@@ -163,7 +185,17 @@ static ro_status check__params(const ro_case *c)
                        caseio_value(c, "consolidation", "cv", v1, sizeof v1),
                        caseio_value(c, "drag", "law", v2, sizeof v2), allowed);
   }
+  return RO_OK;
+}
 
+/* What the physics and the solvers need of the parameters alone. */
+static ro_status check__params(const ro_case *c)
+{
+  ro_status st;
+  const int two = c->solver.phases == 2;
+  if ((st = check__solver(c)) != RO_OK || (st = check__phases(c)) != RO_OK || (st = check__laws(c)) != RO_OK ||
+      (st = check__consolidation(c)) != RO_OK)
+    return st;
   /* the modules' checks */
   if ((st = rheo_check(&c->rheology)) != RO_OK) return check__located(c, st);
   if (two && c->drag.law != DRAG_NONE && (st = drag_check(&c->drag)) != RO_OK)

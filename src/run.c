@@ -49,6 +49,66 @@ static void run__csv_path(const ro_case *c, const char *nc, char *out, size_t n)
   memcpy(out + len, ".csv", 5);
 }
 
+/* Write the snapshot of the solver's state at its current time (fields, diagnostics, nodes). */
+static ro_status run__snapshot(const ro_solver *sv, void *sol, output_file *of, output_frame *fr, output_diag *d)
+{
+  sv->diag(sol, d);
+  ro_status st = output_write(of, sv->time(sol), fr, d);
+  return st == RO_OK ? run__nodes(sv, sol, of) : st;
+}
+
+/* The time loop from the written first snapshot to t_end (or the stop speed, an interruption, an
+ * unstable step: the file keeps the last good snapshot); *vmax the largest max_speed of the
+ * snapshots; *wall0 the wall time at its start. */
+static ro_status run__loop(const ro_case *c, const ro_solver *sv, void *sol, output_file *of, const char *out,
+                           double *vmax, double *wall0)
+{
+  output_frame fr;
+  output_diag d;
+  sv->frame(sol, &fr);
+  ro_status st = run__snapshot(sv, sol, of, &fr, &d);
+  *vmax = d.max_speed;
+  const double t_end = c->solver.t_end, every = c->output.interval;
+  long n_out = 1;
+  double last_draw = 0.0;
+  *wall0 = ro_wall_time();
+  int written_now = 1;
+  while (st == RO_OK && sv->time(sol) < t_end * (1.0 - 1e-12)) {
+    double t_next = fmin(t_end, (double)n_out * every);
+    double dt;
+    st = sv->step(sol, t_next - sv->time(sol), &dt);
+    if (st != RO_OK) break; /* the file keeps the last good snapshot */
+    written_now = 0;
+    sv->frame(sol, &fr);
+    output_track_maxima(of, &fr);
+    double now = ro_wall_time() - *wall0;
+    if (sv->time(sol) >= t_next * (1.0 - 1e-12)) {
+      st = run__snapshot(sv, sol, of, &fr, &d);
+      if (d.max_speed > *vmax) *vmax = d.max_speed;
+      written_now = 1;
+      ++n_out;
+      if (st == RO_OK && c->solver.stop_speed > 0.0 && d.max_speed < c->solver.stop_speed) {
+        ro_info("runout: the mass came to rest (max speed %.3g m/s < stop_speed) at t = %.3f s\n",
+                d.max_speed, sv->time(sol));
+        break;
+      }
+    }
+    if (now - last_draw > 0.25) {
+      ro_progress(sv->time(sol), t_end, sv->steps(sol), dt, now);
+      last_draw = now;
+    }
+    if (run__interrupted) {
+      if (!written_now) st = run__snapshot(sv, sol, of, &fr, &d);
+      if (st == RO_OK)
+        st = ro_error(RO_EINTERRUPT, "interrupted at t = %.3f s; %s holds the state at that time", sv->time(sol),
+                      out);
+      break;
+    }
+  }
+  ro_progress_done();
+  return st;
+}
+
 ro_status run_case(const ro_case *c, const char *out_path, run_summary *sum)
 {
   memset(sum, 0, sizeof *sum);
@@ -85,60 +145,12 @@ ro_status run_case(const ro_case *c, const char *out_path, run_summary *sum)
   void (*old_int)(int) = signal(SIGINT, run__on_signal);
   void (*old_term)(int) = signal(SIGTERM, run__on_signal);
   run__interrupted = 0;
-
-  output_frame fr;
-  output_diag d;
-  sv->frame(sol, &fr);
-  sv->diag(sol, &d);
-  st = output_write(of, 0.0, &fr, &d);
-  if (st == RO_OK) st = run__nodes(sv, sol, of);
-  double vmax = d.max_speed;
-  const double t_end = c->solver.t_end, every = c->output.interval;
-  long n_out = 1;
-  double wall0 = ro_wall_time(), last_draw = 0.0;
-  int written_now = 1;
-  while (st == RO_OK && sv->time(sol) < t_end * (1.0 - 1e-12)) {
-    double t_next = fmin(t_end, (double)n_out * every);
-    double dt;
-    st = sv->step(sol, t_next - sv->time(sol), &dt);
-    if (st != RO_OK) break; /* the file keeps the last good snapshot */
-    written_now = 0;
-    sv->frame(sol, &fr);
-    output_track_maxima(of, &fr);
-    double now = ro_wall_time() - wall0;
-    if (sv->time(sol) >= t_next * (1.0 - 1e-12)) {
-      sv->diag(sol, &d);
-      if (d.max_speed > vmax) vmax = d.max_speed;
-      st = output_write(of, sv->time(sol), &fr, &d);
-      if (st == RO_OK) st = run__nodes(sv, sol, of);
-      written_now = 1;
-      ++n_out;
-      if (st == RO_OK && c->solver.stop_speed > 0.0 && d.max_speed < c->solver.stop_speed) {
-        ro_info("runout: the mass came to rest (max speed %.3g m/s < stop_speed) at t = %.3f s\n",
-                d.max_speed, sv->time(sol));
-        break;
-      }
-    }
-    if (now - last_draw > 0.25) {
-      ro_progress(sv->time(sol), t_end, sv->steps(sol), dt, now);
-      last_draw = now;
-    }
-    if (run__interrupted) {
-      if (!written_now) {
-        sv->diag(sol, &d);
-        st = output_write(of, sv->time(sol), &fr, &d);
-        if (st == RO_OK) st = run__nodes(sv, sol, of);
-      }
-      if (st == RO_OK)
-        st = ro_error(RO_EINTERRUPT, "interrupted at t = %.3f s; %s holds the state at that time",
-                      sv->time(sol), sum->output);
-      break;
-    }
-  }
-  ro_progress_done();
+  double vmax = 0.0, wall0 = 0.0;
+  st = run__loop(c, sv, sol, of, sum->output, &vmax, &wall0);
   signal(SIGINT, old_int);
   signal(SIGTERM, old_term);
 
+  output_diag d;
   sv->diag(sol, &d);
   sum->steps = sv->steps(sol);
   sum->redone = sv->redone ? sv->redone(sol) : 0;
