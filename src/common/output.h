@@ -29,6 +29,19 @@ typedef struct {
   const double *pore_pressure_base;                        /* basal excess pore pressure (Pa) */
 } output_frame;
 
+/* The two-phase fields of a frame (each solver's own buffers). */
+static inline void output_frame_phases(output_frame *fr, const double *hs, const double *hw, const double *n,
+                                       const double *us, const double *vs, const double *uw, const double *vw)
+{
+  fr->depth_solid = hs;
+  fr->depth_fluid = hw;
+  fr->porosity = n;
+  fr->velocity_solid_x = us;
+  fr->velocity_solid_y = vs;
+  fr->velocity_fluid_x = uw;
+  fr->velocity_fluid_y = vw;
+}
+
 /* Diagnostics at one snapshot time. */
 typedef struct {
   double volume, volume_solid, volume_fluid; /* m^3 */

@@ -427,15 +427,7 @@ void sph_frame(sph_solver *s, output_frame *fr)
   fr->velocity_x = s->out_u;
   fr->velocity_y = s->out_v;
   fr->pore_pressure_base = s->out_p;
-  if (s->two) {
-    fr->depth_solid = s->out_hs;
-    fr->depth_fluid = s->out_hw;
-    fr->porosity = s->out_n;
-    fr->velocity_solid_x = s->out_us;
-    fr->velocity_solid_y = s->out_vs;
-    fr->velocity_fluid_x = s->out_uw;
-    fr->velocity_fluid_y = s->out_vw;
-  }
+  if (s->two) output_frame_phases(fr, s->out_hs, s->out_hw, s->out_n, s->out_us, s->out_vs, s->out_uw, s->out_vw);
 }
 
 void sph_nodes(sph_solver *s, output_nodes *nd)

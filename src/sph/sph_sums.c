@@ -239,6 +239,16 @@ SPH__HOT void sph__pair_wg_j(const sph_solver *s, const sph_kernel *K, ptrdiff_t
   }
 }
 
+/* Both weights and gradients of a pair within reach (sph__pair_wg_i, sph__pair_wg_j), counted. */
+SPH__HOT void sph__pair_wg(const sph_solver *s, const sph_kernel *K, ptrdiff_t q, double r2, const sph__who *w,
+                           sph__acc *a, double *Wi, double *Gi, double *Wj, double *Gj)
+{
+  const double r = sqrt(r2);
+  sph__pair_wg_i(K, r, r2, w, Wi, Gi);
+  a->pairs++;
+  sph__pair_wg_j(s, K, q, r, r2, w, *Wi, *Gi, Wj, Gj);
+}
+
 /* The contribution of entry q to a depth sum (own set, node's length). */
 SPH__HOT void sph__pair_depth(const sph_solver *s, const sph_kernel *K, ptrdiff_t q, double r2,
                               const sph__who *w, sph__acc *a)
@@ -263,11 +273,8 @@ SPH__HOT void sph__pair_depths(const sph_solver *s, const sph_kernel *K, ptrdiff
     return;
   }
   if (!sph__pair_near(s, q, r2, w)) return;
-  const double r = sqrt(r2);
   double Wi, Gi, Wj, Gj;
-  sph__pair_wg_i(K, r, r2, w, &Wi, &Gi);
-  a->pairs++;
-  sph__pair_wg_j(s, K, q, r, r2, w, Wi, Gi, &Wj, &Gj);
+  sph__pair_wg(s, K, q, r2, w, a, &Wi, &Gi, &Wj, &Gj);
   a->hx += s->em[q] * (0.5 * (Wi + Wj));
 }
 
@@ -278,11 +285,8 @@ SPH__HOT void sph__pair_force(const sph_solver *s, const sph_kernel *K, ptrdiff_
                               double r2, const sph__who *w, double fsx, double fsy, sph__acc *a)
 {
   if (!sph__pair_near(s, q, r2, w)) return;
-  const double r = sqrt(r2);
   double Wi, Gi, Wj, Gj;
-  sph__pair_wg_i(K, r, r2, w, &Wi, &Gi);
-  a->pairs++;
-  sph__pair_wg_j(s, K, q, r, r2, w, Wi, Gi, &Wj, &Gj);
+  sph__pair_wg(s, K, q, r2, w, a, &Wi, &Gi, &Wj, &Gj);
   a->h += s->em[q] * Wi;
   const double c = s->em[q] * 0.25 * (w->gi + s->eg[q]) * (Gi + Gj);
   a->fx -= c * fsx * dx;
@@ -294,11 +298,8 @@ SPH__HOT void sph__pair_forces(const sph_solver *s, const sph_kernel *K, ptrdiff
                                double r2, const sph__who *w, double fsx, double fsy, sph__acc *a)
 {
   if (!sph__pair_near(s, q, r2, w)) return;
-  const double r = sqrt(r2);
   double Wi, Gi, Wj, Gj;
-  sph__pair_wg_i(K, r, r2, w, &Wi, &Gi);
-  a->pairs++;
-  sph__pair_wg_j(s, K, q, r, r2, w, Wi, Gi, &Wj, &Gj);
+  sph__pair_wg(s, K, q, r2, w, a, &Wi, &Gi, &Wj, &Gj);
   double c;
   if (s->eset[q] == w->si) {
     /* seed 001 Eq. 14, first sum: -m_J (P_I / h_I^2 + P_J / h_J^2) gradW_IJ */
@@ -321,11 +322,8 @@ SPH__HOT void sph__pair_parcel(const sph_solver *s, const sph_kernel *K, ptrdiff
 {
   if (!sph__pair_near(s, q, r2, w)) return;
   if (s->eset[q] == w->si) return;
-  const double r = sqrt(r2);
   double Wi, Gi, Wj, Gj;
-  sph__pair_wg_i(K, r, r2, w, &Wi, &Gi);
-  a->pairs++;
-  sph__pair_wg_j(s, K, q, r, r2, w, Wi, Gi, &Wj, &Gj);
+  sph__pair_wg(s, K, q, r2, w, a, &Wi, &Gi, &Wj, &Gj);
   const double f = s->em[q] * (0.5 * (Wi + Wj)) / w->Si;
   const ptrdiff_t j = s->nb.id[q];
   double vs[2], vw[2];
