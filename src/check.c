@@ -79,7 +79,7 @@ static ro_status check__solver(const ro_case *c)
 /* One or two phases: drag and the densities. */
 static ro_status check__phases(const ro_case *c)
 {
-  char v1[96];
+  char v1[96], v2[96];
   const char *sec, *key;
   const int two = c->solver.phases == 2;
 
@@ -89,6 +89,17 @@ static ro_status check__phases(const ro_case *c)
                        "drag acts between two phases, and [solver] phases = %s; allowed with one "
                        "phase: law = none (or [solver] phases = 2)",
                        caseio_value(c, "solver", "phases", v1, sizeof v1));
+
+  /* one phase: grains no lighter than the pore fluid, or the submerged weight (1 - n)(rho_s - rho_w) g
+   * that the basal friction acts on would be negative */
+  if (!two && c->material.rho_s < c->material.rho_w) {
+    key = check__key(c, "material", "rho_s", "material", "rho_w", &sec);
+    return caseio_fail(c, RO_EINPUT, sec, key,
+                       "grains lighter than the pore fluid have a negative submerged weight, on which the basal "
+                       "friction acts; allowed rho_s >= rho_w kg/m^3 ([material] rho_s = %s, rho_w = %s)",
+                       caseio_value(c, "material", "rho_s", v1, sizeof v1),
+                       caseio_value(c, "material", "rho_w", v2, sizeof v2));
+  }
 
   /* two phases: grains and a lighter fluid */
   if (two && !(c->material.rho_w > 0.0))

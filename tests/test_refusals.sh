@@ -56,6 +56,7 @@ two_phase_no_fluid|2|material.rho_w|[material] rho_w = 0: a two-phase run|allowe
 two_phase_no_fluid_sph|2|material.rho_w|[material] rho_w = 0: a two-phase run|allowed|-|[solver]\nmethod = sph\nphases = 2\n[material]\nrho_w = 0\n
 two_phase_light_grains|2|material.rho_s|[material] rho_s = 1000: a two-phase run needs grains denser|allowed|-|[solver]\nphases = 2\n[material]\nrho_s = 1000\nrho_w = 1000\n
 two_phase_heavy_fluid|2|material.rho_w|[material] rho_w = 3000: a two-phase run needs a fluid lighter|allowed|-|[solver]\nphases = 2\n[material]\nrho_w = 3000\n
+one_phase_light_grains|2|material.rho_s|[material] rho_s = 1000: grains lighter than the pore fluid have a negative submerged weight|allowed|-|[material]\nrho_s = 1000\nrho_w = 1500\n
 bingham_mu_zero|2|rheology.mu|[rheology] mu = 0: the bingham law needs a viscosity|allowed|-|[rheology]\nlaw = bingham\nmu = 0\n
 newtonian_mu_default|2|rheology.law|[rheology] law = newtonian: needs a viscosity, and [rheology] mu = 0 (default)|allowed|-|[rheology]\nlaw = newtonian\n
 erosion_nothing_default|2|erosion.law|[erosion] law = hungr: nothing can be eroded: [erosion] max_depth = 0 (default)|allowed|-|[erosion]\nlaw = hungr\n
