@@ -129,8 +129,9 @@ static ro_status fv__advance_once(fv_solver *s, double dt, double *clip, double 
 
 /* The hyperbolic step over dt, positive: an attempt whose stages had to clip negative depths of
  * more than FV_CLIP_TOL of the volume (the release plus what erosion added) is undone and the step
- * is taken as two half steps instead, at most FV_MAX_HALVINGS times over; books the outflow and the
- * clipped volume of the accepted steps. */
+ * is taken as two half steps instead, at most FV_MAX_HALVINGS times over and FV_MAX_REDOS times in
+ * one step (then the run stops: the time step collapsed); books the outflow and the clipped volume
+ * of the accepted steps. */
 static ro_status fv__advance(fv_solver *s, double dt, int halvings)
 {
   double out[FV_NPH], clip = 0.0;
@@ -140,13 +141,14 @@ static ro_status fv__advance(fv_solver *s, double dt, int halvings)
   const double vclip = clip * s->dx * s->dy;
   const double vref = s->volume0[0] + s->volume0[1] + s->eroded[0] + s->eroded[1];
   if (vclip > FV_CLIP_TOL * vref) {
-    if (halvings >= FV_MAX_HALVINGS)
+    if (halvings >= FV_MAX_HALVINGS || s->redone_step >= FV_MAX_REDOS)
       return ro_error(RO_EUNSTABLE,
                       "fv: the time step collapsed at t = %.6g s (step %ld): a step of dt = %.3g s still "
                       "needs %.3g m^3 of negative depth clipped",
                       s->t, s->steps, dt, vclip);
     fv__restore(s);
     s->redone++;
+    s->redone_step++;
     if ((st = fv__advance(s, 0.5 * dt, halvings + 1)) != RO_OK) return st;
     fv__ranges(s);
     return fv__advance(s, 0.5 * dt, halvings + 1);
@@ -193,6 +195,7 @@ static ro_status fv__check_state(fv_solver *s, double dt)
 ro_status fv_step(fv_solver *s, double dt_limit, double *dt_taken)
 {
   fv__ranges(s);
+  s->redone_step = 0;
   const double dt = fv__cfl_dt(s, dt_limit);
   /* erosion, consolidation and (one phase) the basal stress by Strang splitting around the step */
   const int consol = s->consol.model != CONSOL_NONE;

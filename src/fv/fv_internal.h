@@ -23,9 +23,11 @@
 #define FV_HALO 2
 
 /* A hyperbolic step whose stages clip more negative depth than this fraction of the volume is
- * redone as two half steps, at most FV_MAX_HALVINGS times over (fv.c, docs/numerics.md). */
+ * redone as two half steps, at most FV_MAX_HALVINGS times over and at most FV_MAX_REDOS times in
+ * one step (fv.c, docs/numerics.md). */
 #define FV_CLIP_TOL 1e-13
 #define FV_MAX_HALVINGS 40
+#define FV_MAX_REDOS 1000
 
 struct fv_solver {
   /* parameters */
@@ -102,6 +104,7 @@ struct fv_solver {
   double volume0[FV_NPH], outflow[FV_NPH], eroded[FV_NPH];
   double clipped;            /* negative depth clipped by the accepted steps (m^3; round-off) */
   long redone;               /* hyperbolic steps redone as two half steps (positivity) */
+  long redone_step;          /* the same within the current step */
   diag_origin origin;        /* highest release cell, front threshold */
   /* erosion (seed 003; Hungr's law through src/common/erosion) */
   erosion_params erosion;
