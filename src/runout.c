@@ -63,10 +63,15 @@ static void print_summary(const run_summary *s)
             s->redone, s->volume_clipped);
 }
 
-int main(int argc, char **argv)
+/* The command line: the command, the case and the output path, the thread count (0: not given).
+ * Returns -1 to go on, or the exit status (0 after --help or --version, 2 for a bad argument). */
+typedef struct {
+  const char *cmd, *case_path, *out_path;
+  int threads;
+} cli_args;
+
+static int parse_args(int argc, char **argv, cli_args *o)
 {
-  const char *cmd = NULL, *case_path = NULL, *out_path = NULL;
-  int threads = 0;
   for (int a = 1; a < argc; ++a) {
     const char *s = argv[a];
     if (!strcmp(s, "--help") || !strcmp(s, "-h")) {
@@ -84,69 +89,80 @@ int main(int argc, char **argv)
         fprintf(stderr, "runout: --threads needs a whole number from 1 to 1024\n");
         return 2;
       }
-      threads = (int)v;
+      o->threads = (int)v;
       ++a;
     } else if (!strcmp(s, "-o")) {
       if (a + 1 >= argc) {
         fprintf(stderr, "runout: -o needs an output path\n");
         return 2;
       }
-      out_path = argv[++a];
-    } else if (!cmd && (!strcmp(s, "run") || !strcmp(s, "check"))) {
-      cmd = s;
-    } else if (cmd && !case_path && s[0] != '-') {
-      case_path = s;
+      o->out_path = argv[++a];
+    } else if (!o->cmd && (!strcmp(s, "run") || !strcmp(s, "check"))) {
+      o->cmd = s;
+    } else if (o->cmd && !o->case_path && s[0] != '-') {
+      o->case_path = s;
     } else {
       fprintf(stderr, "runout: unexpected argument '%s' (see runout --help)\n", s);
       return 2;
     }
   }
-  if (cmd && !case_path) {
-    fprintf(stderr, "runout: '%s' needs a case file (see runout --help)\n", cmd);
+  if (o->cmd && !o->case_path) {
+    fprintf(stderr, "runout: '%s' needs a case file (see runout --help)\n", o->cmd);
     return 2;
   }
-  if (out_path && cmd && !strcmp(cmd, "check")) {
+  if (o->out_path && o->cmd && !strcmp(o->cmd, "check")) {
     fprintf(stderr, "runout: -o goes with run, not check\n");
     return 2;
   }
+  return -1;
+}
+
+/* runout check: the case through check_case, then every resolved parameter. */
+static int check_command(ro_case *c)
+{
+  terrain t;
+  release r;
+  ro_status st = check_case(c, &t, &r); /* what run refuses, check refuses: the same function */
+  if (st != RO_OK) {
+    caseio_clean(c);
+    return fail(st);
+  }
+  release_clean(&r);
+  terrain_clean(&t);
+  caseio_print(c, stdout);
+  caseio_clean(c);
+  return 0;
+}
+
+int main(int argc, char **argv)
+{
+  cli_args o = {0};
+  const int code = parse_args(argc, argv, &o);
+  if (code >= 0) return code;
+  const char *cmd = o.cmd;
 #ifdef _OPENMP
-  if (threads > 0) omp_set_num_threads(threads);
-#else
-  (void)threads;
+  if (o.threads > 0) omp_set_num_threads(o.threads);
 #endif
 
   ro_case c;
-  ro_status st = cmd ? caseio_load_file(&c, case_path)
+  ro_status st = cmd ? caseio_load_file(&c, o.case_path)
                      : caseio_load_string(&c, caseio_default_case, "<default>");
   if (st != RO_OK) return fail(st);
 #ifdef _OPENMP
-  if (threads == 0 && c.solver.threads > 0) omp_set_num_threads((int)c.solver.threads);
+  if (o.threads == 0 && c.solver.threads > 0) omp_set_num_threads((int)c.solver.threads);
 #endif
-  if (cmd && !strcmp(cmd, "check")) {
-    terrain t;
-    release r;
-    st = check_case(&c, &t, &r); /* what run refuses, check refuses: the same function */
-    if (st != RO_OK) {
-      caseio_clean(&c);
-      return fail(st);
-    }
-    release_clean(&r);
-    terrain_clean(&t);
-    caseio_print(&c, stdout);
-    caseio_clean(&c);
-    return 0;
-  }
+  if (cmd && !strcmp(cmd, "check")) return check_command(&c);
   if (!cmd)
     ro_info("runout: running the embedded default case: a %s\n",
             "3 m deep dam break on a 30 degree plane running out onto a flat (Voellmy rheology)");
   run_summary sum;
-  st = run_case(&c, out_path, &sum);
+  st = run_case(&c, o.out_path, &sum);
   if (st != RO_OK) {
-    int code = fail(st);
+    int rc = fail(st);
     if (st == RO_EUNSTABLE || st == RO_EINTERRUPT)
       fprintf(stderr, "runout: %s keeps the last complete snapshot\n", sum.output);
     caseio_clean(&c);
-    return code;
+    return rc;
   }
   print_summary(&sum);
   if (!cmd && ro_log_get_level() >= RO_LOG_NORMAL)

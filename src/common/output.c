@@ -441,15 +441,9 @@ static ro_status out_write_static(output_file *f, const terrain *t)
 
 /* ---- public: open ---- */
 
-ro_status output_open(output_file **out, const char *nc_path, const char *csv_path,
-                      const terrain *t, const output_meta *meta)
+/* What output_open needs of its arguments. */
+static ro_status out_check_args(const char *nc_path, const char *csv_path, const terrain *t, const output_meta *meta)
 {
-  output_file *f;
-  ro_status s;
-  int rc, nc_created = 0;
-
-  if (!out) return ro_error(RO_EINPUT, "output_open: no result pointer");
-  *out = NULL;
   if (!nc_path || !nc_path[0] || !csv_path || !csv_path[0])
     return ro_error(RO_EINPUT, "output_open: missing output path");
   if (!t || !meta || !t->z || !t->kind)
@@ -469,8 +463,18 @@ ro_status output_open(output_file **out, const char *nc_path, const char *csv_pa
       t->grid.nx * t->grid.ny > PTRDIFF_MAX / (ptrdiff_t)(5 * sizeof(double)))
     return ro_error(RO_ENOMEM, "%s: grid of %td x %td cells is too large", nc_path, t->grid.nx,
                     t->grid.ny);
+  return RO_OK;
+}
 
-  if (!(f = calloc(1, sizeof *f))) return ro_error(RO_ENOMEM, "%s: output state", nc_path);
+/* The output state with its workspaces and the maps at their start values; NULL (a message raised)
+ * when out of memory. */
+static output_file *out_alloc(const char *nc_path, const char *csv_path, const terrain *t, const output_meta *meta)
+{
+  output_file *f;
+  if (!(f = calloc(1, sizeof *f))) {
+    ro_error(RO_ENOMEM, "%s: output state", nc_path);
+    return NULL;
+  }
   f->grid = t->grid;
   f->n = ro_grid_size(&t->grid);
   f->two_phase = meta->two_phase != 0;
@@ -486,8 +490,8 @@ ro_status output_open(output_file **out, const char *nc_path, const char *csv_pa
   if (f->n_nodes > 0) f->node_work = malloc((size_t)f->n_nodes * sizeof(double));
   if (!f->nc_path || !f->csv_path || !f->block || !f->wall || (f->n_nodes > 0 && !f->node_work)) {
     out_free(f);
-    return ro_error(RO_ENOMEM, "%s: output workspaces for %td cells", nc_path,
-                    ro_grid_size(&t->grid));
+    ro_error(RO_ENOMEM, "%s: output workspaces for %td cells", nc_path, ro_grid_size(&t->grid));
+    return NULL;
   }
   f->max_depth = f->block;
   f->max_speed = f->max_depth + f->n;
@@ -501,26 +505,43 @@ ro_status output_open(output_file **out, const char *nc_path, const char *csv_pa
     f->max_depth[k] = f->max_speed[k] = f->max_pressure[k] = w ? OUTPUT_FILL : 0.0;
     f->deposit[k] = OUTPUT_FILL;
   }
+  return f;
+}
+
+/* Define every variable and attribute of the created file and write what does not change. */
+static ro_status out_define(output_file *f, const terrain *t, const output_meta *meta)
+{
+  ro_status s;
+  int rc;
+  if ((s = out_def_coords(f)) != RO_OK) return s;
+  if (t->crs_wkt && (s = out_def_crs(f, t->crs_wkt)) != RO_OK) return s;
+  if ((s = out_def_data(f, meta->deflate)) != RO_OK) return s;
+  if (f->n_nodes > 0 && (s = out_def_nodes(f, meta->deflate)) != RO_OK) return s;
+  if ((s = out_def_globals(f, t, meta)) != RO_OK) return s;
+  if ((rc = nc_enddef(f->ncid)) != NC_NOERR) return out_nc_error(f->nc_path, rc, "ending define mode");
+  if ((s = out_write_static(f, t)) != RO_OK) return s;
+  if ((rc = nc_sync(f->ncid)) != NC_NOERR) return out_nc_error(f->nc_path, rc, "sync");
+  return RO_OK;
+}
+
+ro_status output_open(output_file **out, const char *nc_path, const char *csv_path,
+                      const terrain *t, const output_meta *meta)
+{
+  output_file *f;
+  ro_status s;
+  int rc, nc_created = 0;
+
+  if (!out) return ro_error(RO_EINPUT, "output_open: no result pointer");
+  *out = NULL;
+  if ((s = out_check_args(nc_path, csv_path, t, meta)) != RO_OK) return s;
+  if (!(f = out_alloc(nc_path, csv_path, t, meta))) return RO_ENOMEM;
 
   if ((rc = nc_create(nc_path, NC_NETCDF4 | NC_CLOBBER, &f->ncid)) != NC_NOERR) {
     s = out_create_error(nc_path, rc);
     goto fail;
   }
   nc_created = 1;
-  if ((s = out_def_coords(f)) != RO_OK) goto fail;
-  if (t->crs_wkt && (s = out_def_crs(f, t->crs_wkt)) != RO_OK) goto fail;
-  if ((s = out_def_data(f, meta->deflate)) != RO_OK) goto fail;
-  if (f->n_nodes > 0 && (s = out_def_nodes(f, meta->deflate)) != RO_OK) goto fail;
-  if ((s = out_def_globals(f, t, meta)) != RO_OK) goto fail;
-  if ((rc = nc_enddef(f->ncid)) != NC_NOERR) {
-    s = out_nc_error(nc_path, rc, "ending define mode");
-    goto fail;
-  }
-  if ((s = out_write_static(f, t)) != RO_OK) goto fail;
-  if ((rc = nc_sync(f->ncid)) != NC_NOERR) {
-    s = out_nc_error(nc_path, rc, "sync");
-    goto fail;
-  }
+  if ((s = out_define(f, t, meta)) != RO_OK) goto fail;
 
   if (!(f->csv = fopen(csv_path, "w"))) {
     s = ro_error(RO_EIO, "%s: cannot create: %s", csv_path, strerror(errno));

@@ -893,14 +893,93 @@ static char *nc_crs(int ncid, int varid, const char *path)
   return wkt;
 }
 
+/* The grid of the DEM variable vname (dimensions dimids, ny x nx) from its coordinates; *dyv the y
+ * spacing (negative: rows run north to south). */
+static ro_status nc_dem_grid(int ncid, const char *path, const char *vname, const int dimids[2], size_t ny, size_t nx,
+                             ro_grid *g, double *dyv)
+{
+  char yname[NC_MAX_NAME + 1], xname[NC_MAX_NAME + 1];
+  double *xc = NULL, *yc = NULL, dxv, d;
+  ro_status rs = nc_coord(ncid, dimids[0], ny, path, &yc, dyv, yname);
+  if (rs == RO_OK) rs = nc_coord(ncid, dimids[1], nx, path, &xc, &dxv, xname);
+  if (rs != RO_OK) goto done;
+  if (nc_is_x_axis(ncid, yname) && !nc_is_x_axis(ncid, xname)) {
+    rs = ro_error(RO_EINPUT, "%s: variable '%s' has dimensions ('%s', '%s'), x first: expected (y, x)",
+                  path, vname, yname, xname);
+    goto done;
+  }
+  if (dxv < 0.0) {
+    rs = ro_error(RO_EINPUT, "%s: x coordinate '%s' of '%s' decreases: x must increase", path, xname, vname);
+    goto done;
+  }
+  if (nx >= 2 && ny >= 2 && fabs(fabs(*dyv) - dxv) > TERRAIN__SPACING_RTOL * dxv) {
+    rs = ro_error(RO_EINPUT, "%s: '%s' spacing %.10g and '%s' spacing %.10g differ: only square cells "
+                  "are supported", path, xname, dxv, yname, fabs(*dyv));
+    goto done;
+  }
+  d = nx >= 2 ? dxv : fabs(*dyv);
+  if (!(d > 0.0)) {
+    rs = ro_error(RO_EINPUT, "%s: variable '%s' is a single cell: the cell size cannot be told from "
+                  "its coordinates", path, vname);
+    goto done;
+  }
+  g->nx = (ptrdiff_t)nx;
+  g->ny = (ptrdiff_t)ny;
+  g->dx = g->dy = d;
+  g->x0 = xc[0] - 0.5 * d;
+  g->y0 = (*dyv < 0.0 ? yc[ny - 1] : yc[0]) - 0.5 * d;
+done:
+  free(xc);
+  free(yc);
+  return rs;
+}
+
+/* The values of the DEM variable into t->z (allocated): nodata (_FillValue, missing_value, the
+ * default fill of a float variable, non-finite) marked as walls until finish_nodata(), packed
+ * values unpacked (scale_factor, add_offset). */
+static ro_status nc_dem_values(terrain *t, int ncid, int varid, nc_type type, const char *path, const char *vname)
+{
+  size_t nfill = 0, nmiss = 0, nscale = 0, noff = 0;
+  double sc = 1.0, of = 0.0, deffill = 0.0;
+  int packed = 0, has_deffill = 0;
+  const int st = nc_get_var_double(ncid, varid, t->z);
+  if (st != NC_NOERR) return ro_error(RO_EINPUT, "%s: reading '%s': %s", path, vname, nc_strerror(st));
+  double *fill = nc_num_att(ncid, varid, "_FillValue", &nfill);
+  double *miss = nc_num_att(ncid, varid, "missing_value", &nmiss);
+  double *scale = nc_num_att(ncid, varid, "scale_factor", &nscale);
+  double *off = nc_num_att(ncid, varid, "add_offset", &noff);
+  if (scale) sc = scale[0], packed = 1;
+  if (off) of = off[0], packed = 1;
+  if (!fill && (type == NC_FLOAT || type == NC_DOUBLE)) {
+    deffill = type == NC_FLOAT ? (double)NC_FILL_FLOAT : NC_FILL_DOUBLE;
+    has_deffill = 1;
+  }
+  const ptrdiff_t n = t->grid.nx * t->grid.ny;
+  for (ptrdiff_t k = 0; k < n; k++) {
+    const double v = t->z[k];
+    int bad = !isfinite(v) || (has_deffill && v == deffill);
+    for (size_t q = 0; q < nfill && !bad; q++) bad = is_nodata(v, 1, fill[q]);
+    for (size_t q = 0; q < nmiss && !bad; q++) bad = is_nodata(v, 1, miss[q]);
+    if (bad) {
+      t->kind[k] = TERRAIN_WALL; /* nodata marker until finish_nodata() */
+      t->z[k] = 0.0;
+    } else if (packed) {
+      t->z[k] = v * sc + of;
+    }
+  }
+  free(fill);
+  free(miss);
+  free(scale);
+  free(off);
+  return RO_OK;
+}
+
 static ro_status nc_read_dem(terrain *t, int ncid, const char *path, const char *variable)
 {
-  int varid, dimids[2], st, packed = 0;
-  char vname[NC_MAX_NAME + 1], yname[NC_MAX_NAME + 1], xname[NC_MAX_NAME + 1];
-  size_t ny, nx, nfill = 0, nmiss = 0, nscale = 0, noff = 0;
-  double *xc = NULL, *yc = NULL, *fill = NULL, *miss = NULL, *scale = NULL, *off = NULL;
-  double dxv, dyv, d, sc = 1.0, of = 0.0, deffill = 0.0;
-  int has_deffill = 0;
+  int varid, dimids[2], st;
+  char vname[NC_MAX_NAME + 1];
+  size_t ny, nx;
+  double dyv;
   nc_type type;
   ro_grid g;
   ro_status rs;
@@ -917,80 +996,12 @@ static ro_status nc_read_dem(terrain *t, int ncid, const char *path, const char 
     return ro_error(RO_EINPUT, "%s: variable '%s' is empty (%zu x %zu)", path, vname, ny, nx);
   if (nx > (size_t)PTRDIFF_MAX / ny)
     return ro_error(RO_ENOMEM, "%s: variable '%s' of %zu x %zu values is too large", path, vname, ny, nx);
-
-  rs = nc_coord(ncid, dimids[0], ny, path, &yc, &dyv, yname);
-  if (rs == RO_OK) rs = nc_coord(ncid, dimids[1], nx, path, &xc, &dxv, xname);
-  if (rs != RO_OK) goto done;
-  if (nc_is_x_axis(ncid, yname) && !nc_is_x_axis(ncid, xname)) {
-    rs = ro_error(RO_EINPUT, "%s: variable '%s' has dimensions ('%s', '%s'), x first: expected (y, x)",
-                  path, vname, yname, xname);
-    goto done;
-  }
-  if (dxv < 0.0) {
-    rs = ro_error(RO_EINPUT, "%s: x coordinate '%s' of '%s' decreases: x must increase", path, xname, vname);
-    goto done;
-  }
-  if (nx >= 2 && ny >= 2 && fabs(fabs(dyv) - dxv) > TERRAIN__SPACING_RTOL * dxv) {
-    rs = ro_error(RO_EINPUT, "%s: '%s' spacing %.10g and '%s' spacing %.10g differ: only square cells "
-                  "are supported", path, xname, dxv, yname, fabs(dyv));
-    goto done;
-  }
-  d = nx >= 2 ? dxv : fabs(dyv);
-  if (!(d > 0.0)) {
-    rs = ro_error(RO_EINPUT, "%s: variable '%s' is a single cell: the cell size cannot be told from "
-                  "its coordinates", path, vname);
-    goto done;
-  }
-  g.nx = (ptrdiff_t)nx;
-  g.ny = (ptrdiff_t)ny;
-  g.dx = g.dy = d;
-  g.x0 = xc[0] - 0.5 * d;
-  g.y0 = (dyv < 0.0 ? yc[ny - 1] : yc[0]) - 0.5 * d;
-  rs = terrain_alloc_grid(t, &g);
-  if (rs != RO_OK) goto done;
-
-  st = nc_get_var_double(ncid, varid, t->z);
-  if (st != NC_NOERR) {
-    rs = ro_error(RO_EINPUT, "%s: reading '%s': %s", path, vname, nc_strerror(st));
-    goto done;
-  }
-  fill = nc_num_att(ncid, varid, "_FillValue", &nfill);
-  miss = nc_num_att(ncid, varid, "missing_value", &nmiss);
-  scale = nc_num_att(ncid, varid, "scale_factor", &nscale);
-  off = nc_num_att(ncid, varid, "add_offset", &noff);
-  if (scale) sc = scale[0], packed = 1;
-  if (off) of = off[0], packed = 1;
-  if (!fill && (type == NC_FLOAT || type == NC_DOUBLE)) {
-    deffill = type == NC_FLOAT ? (double)NC_FILL_FLOAT : NC_FILL_DOUBLE;
-    has_deffill = 1;
-  }
-  {
-    const ptrdiff_t n = g.nx * g.ny;
-    for (ptrdiff_t k = 0; k < n; k++) {
-      const double v = t->z[k];
-      int bad = !isfinite(v) || (has_deffill && v == deffill);
-      for (size_t q = 0; q < nfill && !bad; q++) bad = is_nodata(v, 1, fill[q]);
-      for (size_t q = 0; q < nmiss && !bad; q++) bad = is_nodata(v, 1, miss[q]);
-      if (bad) {
-        t->kind[k] = TERRAIN_WALL; /* nodata marker until finish_nodata() */
-        t->z[k] = 0.0;
-      } else if (packed) {
-        t->z[k] = v * sc + of;
-      }
-    }
-  }
-  if (dyv < 0.0) { /* north-to-south rows -> j up */
-    flip_rows(t);
-  }
+  if ((rs = nc_dem_grid(ncid, path, vname, dimids, ny, nx, &g, &dyv)) != RO_OK) return rs;
+  if ((rs = terrain_alloc_grid(t, &g)) != RO_OK) return rs;
+  if ((rs = nc_dem_values(t, ncid, varid, type, path, vname)) != RO_OK) return rs;
+  if (dyv < 0.0) flip_rows(t); /* north-to-south rows -> j up */
   t->crs_wkt = nc_crs(ncid, varid, path);
-done:
-  free(xc);
-  free(yc);
-  free(fill);
-  free(miss);
-  free(scale);
-  free(off);
-  return rs;
+  return RO_OK;
 }
 
 ro_status terrain_read_netcdf(terrain *t, const char *path, const char *variable, boundary_kind nodata)
