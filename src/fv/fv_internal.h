@@ -136,8 +136,8 @@ static inline double fv__htot(const fv_solver *s, ptrdiff_t p)
 enum { FV_QH = 0, FV_QUN = 2, FV_QUT = 4, FV_QE = 6, FV_QZ = 7, FV_QP = 8, FV_NQ = 9 };
 enum { FV_SW = 0, FV_SE = 1, FV_SS = 2, FV_SN = 3 }; /* sides of a cell */
 /* Scratch rows of the face loops: starred depths per phase, g H* and the celerities per side; the
- * clipped depth of a row. */
-enum { FV_TL = 0, FV_TR = 2, FV_TGL = 4, FV_TGR = 5, FV_TCL = 6, FV_TCR = 7, FV_TCLIP = 8, FV_NT = 9 };
+ * clipped depth of a row per phase (FV_TCLIP + a). */
+enum { FV_TL = 0, FV_TR = 2, FV_TGL = 4, FV_TGR = 5, FV_TCL = 6, FV_TCR = 7, FV_TCLIP = 8, FV_NT = 10 };
 /* Row buffers of one thread: face values of 2 rows (4 sides each), fluxes of 2 y-face rows and of
  * one x-face row, scratch. */
 #define FV_WS_ROWS (2 * 4 * FV_NQ + 2 * FV_NF + FV_NF + FV_NT)

@@ -627,7 +627,7 @@ static inline __attribute__((always_inline)) double
 fv__update_row_t(fv_solver *s, const fv__stage_args *A, fv__ws *w, ptrdiff_t j, int masked, const int nph)
 {
   const ptrdiff_t W = s->W, base = (j + FV_HALO) * W + FV_HALO, lo = s->lo[j], hi = s->hi[j];
-  double *restrict c0 = w->t[FV_TCLIP] + FV_HALO, *restrict c1 = w->t[FV_TGL] + FV_HALO;
+  double *restrict c0 = w->t[FV_TCLIP] + FV_HALO, *restrict c1 = w->t[FV_TCLIP + 1] + FV_HALO;
   if (!masked) {
 #pragma omp simd
     for (ptrdiff_t i = lo; i <= hi; ++i) {
